@@ -1,0 +1,1 @@
+"""The command line: a thin typer shell, one module per command, no mission logic here."""

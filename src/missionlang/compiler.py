@@ -1,0 +1,1038 @@
+"""Compiler: mission files → Mission IR, collecting every problem of every file on the way.
+
+Owns the rules the schema cannot express: param substitution and CLI overrides, quantities to SI,
+sub-missions bound with ``use:`` (relative to the including file, inside the mission's root
+folder, no cycles), name resolution of state references, behavior lookup through the registry
+and validation of ``with:`` against each behavior's params schema (defaults applied), outcome,
+event, action and signal checks, and guard compilation. Imports the loader, schema, registry,
+units, signals and guards; must not import the interpreter, runner, adapters or CLI.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+from missionlang import ir
+from missionlang.actions import ActionSpec, actions
+from missionlang.behavior import UNIT_KEYWORD, Behavior, outcomes_of
+from missionlang.diagnostics import Diagnostic, JsonPath, Severity, suggestion_hint
+from missionlang.guards import GuardError, check_guard, parse_guard
+from missionlang.loader import SourceMap, load_file, load_text
+from missionlang.registry import PluginLoadError, Registry, UnknownPlugin, behaviors
+from missionlang.schema import validate_data
+from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue
+from missionlang.units import DIMENSIONLESS, Dim, Quantity, UnitError, describe, parse_quantity
+from missionlang.units import parse_unit as _parse_unit
+
+# The compiler's vocabulary; tests tie these to the schema so the two cannot drift apart.
+MISSION_KEYS = frozenset({"missionlang", "name", "description", "rate", "adapter", "world",
+                          "params", "events", "initial", "safe_state", "interrupts", "states"})
+STATE_KEYS = frozenset({"description", "behavior", "with", "use", "enter", "exit",
+                        "transitions", "final", "states", "initial"})
+TRANSITION_KEYS = frozenset({"event", "outcome", "when", "after", "to", "do", "recovery",
+                             "retry", "description"})
+INTERRUPT_KEYS = frozenset({"when", "event", "to", "except", "do", "description"})
+RETRY_KEYS = frozenset({"max", "then"})
+PARAM_LONG_KEYS = frozenset({"default", "unit", "min", "max", "description"})
+FINAL_KINDS = frozenset(k.value for k in ir.FinalKind)
+ROOT_ONLY_KEYS = ("interrupts", "safe_state", "rate", "adapter", "world")
+
+DEFAULT_RATE_HZ = 50.0
+_REF = re.compile(r"^\$([A-Za-z_][A-Za-z0-9_]*)$")
+_SECOND = Dim(s=1)
+_HERTZ = Dim(s=-1)
+
+
+@dataclass(frozen=True)
+class ParamValue:
+    """A param as the compiler sees it: SI value, and its dimension when it is a quantity."""
+
+    name: str
+    value: Any
+    dim: Dim | None  # None: not a quantity (text, boolean, list, mapping)
+    flexible: bool  # a bare number: fits any dimension, taken as SI
+    description: str = ""
+    overridden: bool = False
+    origin: ir.Origin = ir.Origin("", 0, 0)
+    minimum: float | None = None  # declared bounds (long form), SI
+    maximum: float | None = None
+
+    def for_guard(self) -> Any:
+        if isinstance(self.value, bool):
+            return self.value
+        if self.dim is not None and not self.flexible:
+            return Quantity(float(self.value), self.dim)
+        if isinstance(self.value, (int, float)):
+            return float(self.value)
+        return self.value
+
+
+@dataclass
+class CompileResult:
+    mission: ir.Mission | None
+    diagnostics: list[Diagnostic]
+
+    @property
+    def ok(self) -> bool:
+        return self.mission is not None and not any(
+            d.severity is Severity.ERROR for d in self.diagnostics)
+
+
+@dataclass
+class _Unit:
+    """One mission file being compiled: its data, source map, param scope and name prefix."""
+
+    path: Path
+    display: str
+    source: SourceMap
+    data: dict[str, Any]
+    # JSON paths with schema problems; the elements holding them are skipped, not compiled.
+    broken: frozenset[JsonPath] = frozenset()
+    params: dict[str, ParamValue] = field(default_factory=dict)
+    # Params whose declaration has a problem already reported: references stay quiet.
+    failed_params: set[str] = field(default_factory=set)
+
+    def is_broken(self, path: JsonPath) -> bool:
+        """True when a schema problem lies at ``path`` or anywhere inside it."""
+        n = len(path)
+        return any(b[:n] == path for b in self.broken)
+
+
+@dataclass
+class _Node:
+    qname: str
+    short: str
+    parent: str | None
+    data: dict[str, Any]
+    unit: _Unit
+    path: JsonPath
+    children: list[str] = field(default_factory=list)
+    initial: str | None = None
+    used_file: str | None = None
+
+
+class _Problems:
+    def __init__(self) -> None:
+        self.items: list[Diagnostic] = []
+
+    def add(self, unit: _Unit | SourceMap, path: JsonPath, code: str, message: str,
+            hint: str | None = None, *, key: bool = False, column_offset: int = 0) -> None:
+        source = unit.source if isinstance(unit, _Unit) else unit
+        self.items.append(source.diagnostic(path, code, message, hint=hint, key=key,
+                                            column_offset=column_offset))
+
+
+def display_path(path: Path) -> str:
+    """A stable, readable name for a file: relative to the working directory when inside it."""
+    try:
+        rel = os.path.relpath(path, Path.cwd())
+    except ValueError:
+        return str(path)
+    return str(path) if rel.startswith("..") else rel
+
+
+def compile_file(
+    path: str | Path,
+    *,
+    overrides: Mapping[str, str] | None = None,
+    registry: Registry[type[Behavior]] | None = None,
+    signals: SignalCatalogue | None = None,
+    display: str | None = None,
+) -> CompileResult:
+    """Load, validate and compile a mission file and every sub-mission it uses."""
+    p = Path(path)
+    loaded = load_file(p, display or str(path))
+    if not loaded.ok:
+        return CompileResult(None, loaded.diagnostics)
+    return _compile_loaded(p, loaded.data, loaded.source, overrides, registry, signals)
+
+
+def compile_text(
+    text: str,
+    *,
+    name: str = "<string>",
+    base_dir: str | Path = ".",
+    overrides: Mapping[str, str] | None = None,
+    registry: Registry[type[Behavior]] | None = None,
+    signals: SignalCatalogue | None = None,
+) -> CompileResult:
+    """Compile mission text; ``use:`` paths resolve relative to ``base_dir``."""
+    loaded = load_text(text, name)
+    if not loaded.ok:
+        return CompileResult(None, loaded.diagnostics)
+    fake = Path(base_dir) / (Path(name).name if name != "<string>" else "mission.yaml")
+    return _compile_loaded(fake, loaded.data, loaded.source, overrides, registry, signals)
+
+
+def _compile_loaded(path: Path, data: Any, source: SourceMap,
+                    overrides: Mapping[str, str] | None,
+                    registry: Registry[type[Behavior]] | None,
+                    signals: SignalCatalogue | None) -> CompileResult:
+    problems = validate_data(data, source)
+    if any(_fatal(d.path) for d in problems):
+        return CompileResult(None, problems)
+    unit = _Unit(path.resolve(), source.file, source, data,
+                 broken=frozenset(d.path for d in problems))
+    compiler = _Compiler(unit, registry or behaviors(), signals or STANDARD_SIGNALS)
+    mission = compiler.run(overrides or {})
+    diags = _ordered(problems + compiler.problems.items, compiler.files)
+    if any(d.severity is Severity.ERROR for d in diags):
+        return CompileResult(None, diags)
+    return CompileResult(mission, diags)
+
+
+def _fatal(path: JsonPath) -> bool:
+    """A schema problem the compiler cannot work around: the file's skeleton is broken.
+
+    Problems inside one state, transition, interrupt, param or event only make the compiler skip
+    that element, so it can still report every other problem of the file.
+    """
+    if not path:
+        return True
+    if path[0] in ("states", "interrupts", "params", "events"):
+        return len(path) < 2
+    return path[0] in MISSION_KEYS
+
+
+def _ordered(diags: list[Diagnostic], files: Sequence[str]) -> list[Diagnostic]:
+    rank = {f: i for i, f in enumerate(files)}
+    return sorted(diags, key=lambda d: (rank.get(d.file, -1) if d.line else -2, d.line,
+                                        d.column))
+
+
+class _Compiler:
+    def __init__(self, root: _Unit, registry: Registry[type[Behavior]],
+                 signals: SignalCatalogue):
+        self.root = root
+        self.root_dir = root.path.parent
+        self.registry = registry
+        self.base_signals = signals
+        self.problems = _Problems()
+        self.nodes: dict[str, _Node] = {}
+        self.events: dict[str, str] = {ir.ABORT_EVENT: "built in: go to safe_state"}
+        self.files: list[str] = [root.display]
+        self.behavior_classes: dict[str, type[Behavior]] = {}
+        self.signals_used: set[str] = set()
+
+    # ------------------------------------------------------------------ driver
+    def run(self, overrides: Mapping[str, str]) -> ir.Mission | None:
+        root = self.root
+        data = root.data
+        root.params = self.params(root, data.get("params") or {}, ("params",))
+        self.apply_overrides(root, overrides)
+        self.collect_events(root)
+        self.build_states(root, data["states"], ("states",), parent=None, stack=(root.path,))
+        # Behaviors publish signals of their own: guards may read them.
+        catalogue = self.base_signals
+        for name in sorted({n.data["behavior"] for n in self.nodes.values()
+                            if isinstance(n.data.get("behavior"), str)}):
+            cls = self.behavior_class(name, None)
+            if cls is not None and cls.publishes:
+                try:
+                    catalogue = catalogue.merge(SignalCatalogue(cls.publishes))
+                except ValueError as exc:
+                    self.problems.add(root, (), "ML301", str(exc))
+        self.catalogue = catalogue
+
+        initial = self.resolve_ref(root, data["initial"], None, ("initial",))
+        safe_state = None
+        if "safe_state" in data:
+            safe_state = self.resolve_ref(root, data["safe_state"], None, ("safe_state",))
+        interrupts = tuple(
+            self.interrupt(root, i, item) for i, item in enumerate(data.get("interrupts") or ())
+            if not root.is_broken(("interrupts", i))
+        )
+        states = {q: self.state(node) for q, node in list(self.nodes.items())}
+        rate = self.quantity(root, data.get("rate", DEFAULT_RATE_HZ), _HERTZ, ("rate",))
+        if rate is not None and rate <= 0:
+            self.problems.add(root, ("rate",), "ML306", "the tick rate must be positive")
+        world = None
+        if "world" in data:
+            world_path = self.contained_path(root, data["world"], ("world",), what="world file")
+            world = str(world_path) if world_path else None
+        if any(d.severity is Severity.ERROR for d in self.problems.items):
+            return None
+        assert initial is not None
+        return ir.Mission(
+            name=data["name"],
+            file=root.display,
+            description=data.get("description", ""),
+            rate_hz=float(rate or DEFAULT_RATE_HZ),
+            adapter=data.get("adapter"),
+            world=world,
+            params=ir.frozen_map({k: self.ir_param(v) for k, v in root.params.items()}),
+            events=ir.frozen_map(self.events),
+            initial=initial,
+            safe_state=safe_state,
+            interrupts=tuple(i for i in interrupts if i is not None),
+            states=ir.frozen_map({k: v for k, v in states.items() if v is not None}),
+            top_level=tuple(n.qname for n in self.nodes.values() if n.parent is None),
+            signals_used=frozenset(self.signals_used),
+            files=tuple(self.files),
+        )
+
+    # ------------------------------------------------------------------ params
+    def params(self, unit: _Unit, spec: Mapping[str, Any], path: JsonPath,
+               bindings: Mapping[str, tuple[Any, _Unit, JsonPath]] | None = None
+               ) -> dict[str, ParamValue]:
+        """The param scope of a file: declared defaults, then ``with:`` bindings of a 'use'."""
+        out: dict[str, ParamValue] = {}
+        for name, decl in spec.items():
+            p = (*path, name)
+            if unit.is_broken(p):
+                unit.failed_params.add(name)
+                continue
+            origin = self.origin(unit, p)
+            long_form = isinstance(decl, dict) and "default" in decl and set(decl) <= \
+                PARAM_LONG_KEYS
+            if long_form:
+                value = self.param_long(unit, name, decl, p, origin)
+            else:
+                value = self.param_value(unit, name, decl, p, origin)
+            if value is not None:
+                out[name] = value
+            else:
+                unit.failed_params.add(name)
+        for name, (raw, at_unit, at_path) in (bindings or {}).items():
+            if name not in out:
+                self.problems.add(at_unit, at_path, "ML305",
+                                  f"the sub-mission has no param '{name}'",
+                                  hint=suggestion_hint(name, out, "params"), key=True)
+                continue
+            declared = out[name]
+            raw = self.substitute(at_unit, raw, at_path)
+            bound = self.coerce_to(at_unit, declared, raw, at_path)
+            if bound is not None:
+                out[name] = bound
+        return out
+
+    def param_value(self, unit: _Unit, name: str, raw: Any, path: JsonPath,
+                    origin: ir.Origin, description: str = "") -> ParamValue | None:
+        if isinstance(raw, bool) or raw is None:
+            return ParamValue(name, raw, None, False, description, origin=origin)
+        if isinstance(raw, (int, float)):
+            return ParamValue(name, raw, DIMENSIONLESS, True, description, origin=origin)
+        if isinstance(raw, str):
+            if _REF.match(raw):
+                self.problems.add(unit, path, "ML305", "a param cannot refer to another param",
+                                  hint="write the value itself")
+                return None
+            if raw[:1].isdigit() or raw[:1] in "+-.":
+                try:
+                    q = parse_quantity(raw)
+                except UnitError as exc:
+                    self.problems.add(unit, path, "ML306", str(exc.message), hint=exc.hint)
+                    return None
+                return ParamValue(name, q.value, q.dim, False, description, origin=origin)
+            return ParamValue(name, raw, None, False, description, origin=origin)
+        return ParamValue(name, raw, None, False, description, origin=origin)
+
+    def param_long(self, unit: _Unit, name: str, decl: Mapping[str, Any], path: JsonPath,
+                   origin: ir.Origin) -> ParamValue | None:
+        description = decl.get("description", "")
+        value = self.param_value(unit, name, decl["default"], (*path, "default"), origin,
+                                 description)
+        if value is None:
+            return None
+        if "unit" in decl:
+            try:
+                _, dim = _parse_unit(decl["unit"])
+            except UnitError as exc:
+                self.problems.add(unit, (*path, "unit"), "ML306", exc.message, hint=exc.hint)
+                return None
+            if value.dim is None or (not value.flexible and value.dim != dim):
+                self.problems.add(unit, (*path, "default"), "ML306",
+                                  f"param '{name}' is declared in {decl['unit']} but its "
+                                  f"default is {_what(value)}")
+                return None
+            value = ParamValue(name, float(value.value), dim, False, description, origin=origin)
+        bounds: dict[str, float | None] = {}
+        for key in ("min", "max"):
+            if key in decl:
+                expected = value.dim if value.dim is not None else DIMENSIONLESS
+                bounds[key] = self.quantity(unit, decl[key], expected, (*path, key))
+        value = dataclasses.replace(value, minimum=bounds.get("min"), maximum=bounds.get("max"))
+        self.check_bounds(unit, value, (*path, "default"))
+        return value
+
+    def check_bounds(self, unit: _Unit, value: ParamValue, path: JsonPath) -> bool:
+        if not isinstance(value.value, (int, float)) or isinstance(value.value, bool):
+            return True
+        lo, hi = value.minimum, value.maximum
+        shown = _show(value.value, value.dim)
+        if lo is not None and value.value < lo:
+            self.problems.add(unit, path, "ML305", f"param '{value.name}' = {shown} is below "
+                              f"its minimum {_show(lo, value.dim)}")
+            return False
+        if hi is not None and value.value > hi:
+            self.problems.add(unit, path, "ML305", f"param '{value.name}' = {shown} is above "
+                              f"its maximum {_show(hi, value.dim)}")
+            return False
+        return True
+
+    def coerce_to(self, unit: _Unit, declared: ParamValue, raw: Any, path: JsonPath,
+                  overridden: bool = False) -> ParamValue | None:
+        """A new value for a declared param, converted to its dimension and range-checked."""
+        origin = self.origin(unit, path) if unit is not None else declared.origin
+        if declared.dim is not None and not isinstance(raw, bool):
+            expected = declared.dim
+            if declared.flexible:
+                # A bare-number default fits any quantity; keep the new value's own dimension.
+                if isinstance(raw, (int, float)):
+                    value = ParamValue(declared.name, raw, DIMENSIONLESS, True,
+                                       declared.description, overridden, origin)
+                elif isinstance(raw, str):
+                    try:
+                        q = parse_quantity(raw)
+                    except UnitError as exc:
+                        self.problems.add(unit, path, "ML306", exc.message, hint=exc.hint)
+                        return None
+                    value = ParamValue(declared.name, q.value, q.dim, False,
+                                       declared.description, overridden, origin)
+                else:
+                    self.problems.add(unit, path, "ML305", f"param '{declared.name}' needs a "
+                                      f"number, got {_type_words(raw)}")
+                    return None
+            else:
+                si = self.quantity(unit, raw, expected, path)
+                if si is None:
+                    return None
+                value = ParamValue(declared.name, si, expected, False, declared.description,
+                                   overridden, origin)
+            value = dataclasses.replace(value, minimum=declared.minimum, maximum=declared.maximum)
+            if not self.check_bounds(unit, value, path):
+                return None
+            return value
+        if isinstance(declared.value, bool) and not isinstance(raw, bool):
+            self.problems.add(unit, path, "ML305", f"param '{declared.name}' is true or false, "
+                              f"got {_type_words(raw)}")
+            return None
+        if declared.value is not None and not isinstance(declared.value, bool) and \
+                type(raw) is not type(declared.value):
+            self.problems.add(unit, path, "ML305", f"param '{declared.name}' is "
+                              f"{_type_words(declared.value)}, got {_type_words(raw)}")
+            return None
+        return ParamValue(declared.name, raw, None, False, declared.description, overridden,
+                          origin)
+
+    def apply_overrides(self, unit: _Unit, overrides: Mapping[str, str]) -> None:
+        cli = SourceMap("--set", [])
+        for name, text in overrides.items():
+            if name not in unit.params:
+                self.problems.items.append(Diagnostic(
+                    "--set", 0, 0, "ML305", f"--set {name}={text}: the mission has no param "
+                    f"'{name}'", hint=suggestion_hint(name, unit.params, "params")))
+                continue
+            parsed = load_text(text, "--set")
+            if not parsed.ok:
+                self.problems.items.append(Diagnostic(
+                    "--set", 0, 0, "ML305", f"--set {name}={text}: "
+                    f"{parsed.diagnostics[0].message}", hint=parsed.diagnostics[0].hint))
+                continue
+            before = len(self.problems.items)
+            value = self.coerce_to(_Unit(unit.path, "--set", cli, {}), unit.params[name],
+                                   parsed.data, (name,), overridden=True)
+            for i in range(before, len(self.problems.items)):
+                d = self.problems.items[i]
+                self.problems.items[i] = Diagnostic("--set", 0, 0, d.code,
+                                                    f"--set {name}={text}: {d.message}",
+                                                    hint=d.hint)
+            if value is not None:
+                unit.params[name] = value
+
+    def ir_param(self, p: ParamValue) -> ir.Param:
+        unit = "" if p.dim is None or p.flexible else str(p.dim)
+        return ir.Param(p.name, p.value, unit, p.description, p.overridden, p.origin)
+
+    # ------------------------------------------------------------------ values
+    def origin(self, unit: _Unit, path: JsonPath) -> ir.Origin:
+        m = unit.source.mark(path)
+        return ir.Origin(unit.display, m.line, m.column)
+
+    def substitute(self, unit: _Unit, value: Any, path: JsonPath) -> Any:
+        """Replace every ``$name`` (a whole string) by the param's SI value."""
+        if isinstance(value, str):
+            m = _REF.match(value)
+            if not m:
+                return value
+            param = self.lookup_param(unit, m.group(1), path)
+            return _Missing if param is None else param.value
+        if isinstance(value, list):
+            return [self.substitute(unit, v, (*path, i)) for i, v in enumerate(value)]
+        if isinstance(value, dict):
+            return {k: self.substitute(unit, v, (*path, k)) for k, v in value.items()}
+        return value
+
+    def lookup_param(self, unit: _Unit, name: str, path: JsonPath) -> ParamValue | None:
+        if name in unit.params:
+            return unit.params[name]
+        if name in unit.failed_params:
+            return None
+        self.problems.add(unit, path, "ML305", f"'${name}' refers to no param",
+                          hint=suggestion_hint(name, unit.params, "params") +
+                          " Declare it under 'params:'.")
+        return None
+
+    def quantity(self, unit: _Unit, raw: Any, expected: Dim, path: JsonPath) -> float | None:
+        """``raw`` (number, unit string or $param) in SI units of ``expected``, or None."""
+        if isinstance(raw, str) and (m := _REF.match(raw)):
+            param = self.lookup_param(unit, m.group(1), path)
+            if param is None:
+                return None
+            if param.dim is None or isinstance(param.value, bool):
+                self.problems.add(unit, path, "ML306", f"'${param.name}' is "
+                                  f"{_type_words(param.value)}; expected "
+                                  f"{describe(expected, article=True, unit=True)}")
+                return None
+            if not param.flexible and param.dim != expected:
+                self.problems.add(unit, path, "ML306", f"'${param.name}' is "
+                                  f"{describe(param.dim, article=True, unit=True)}; expected "
+                                  f"{describe(expected, article=True, unit=True)}")
+                return None
+            return float(param.value)
+        if isinstance(raw, bool) or not isinstance(raw, (int, float, str)):
+            self.problems.add(unit, path, "ML306", f"expected "
+                              f"{describe(expected, article=True, unit=True)}, got "
+                              f"{_type_words(raw)}")
+            return None
+        if isinstance(raw, (int, float)):
+            return float(raw)
+        try:
+            q = parse_quantity(raw)
+        except UnitError as exc:
+            self.problems.add(unit, path, "ML306", exc.message, hint=exc.hint)
+            return None
+        if q.dim != expected and not (q.dim == DIMENSIONLESS and expected == DIMENSIONLESS):
+            self.problems.add(unit, path, "ML306", f"expected "
+                              f"{describe(expected, article=True, unit=True)}, got "
+                              f"'{raw}' ({describe(q.dim, article=True, unit=True)})")
+            return None
+        return q.value
+
+    def duration(self, unit: _Unit, raw: Any, path: JsonPath) -> float | None:
+        value = self.quantity(unit, raw, _SECOND, path)
+        if value is not None and value < 0:
+            self.problems.add(unit, path, "ML313", f"a duration cannot be negative "
+                              f"({_show(value, _SECOND)})", hint="write a time of 0 s or more")
+            return None
+        return value
+
+    def contained_path(self, unit: _Unit, raw: str, path: JsonPath, what: str
+                       ) -> Path | None:
+        target = (unit.path.parent / raw).resolve()
+        if not target.is_relative_to(self.root_dir):
+            self.problems.add(unit, path, "ML308", f"{what} '{raw}' is outside the mission's "
+                              f"root folder", hint=f"files a mission uses must stay under "
+                              f"{display_path(self.root_dir)}/")
+            return None
+        if not target.is_file():
+            self.problems.add(unit, path, "ML307", f"{what} '{raw}' does not exist",
+                              hint=f"paths are relative to the file that names them "
+                              f"({display_path(unit.path.parent)}/)")
+            return None
+        return target
+
+    # ------------------------------------------------------------------ structure
+    def collect_events(self, unit: _Unit) -> None:
+        for name, text in (unit.data.get("events") or {}).items():
+            self.events.setdefault(name, text if isinstance(text, str) else "")
+
+    def build_states(self, unit: _Unit, states: Mapping[str, Any], path: JsonPath,
+                     parent: str | None, stack: tuple[Path, ...]) -> list[str]:
+        names = []
+        for short, data in states.items():
+            qname = f"{parent}.{short}" if parent else short
+            spath = (*path, short)
+            if not isinstance(data, dict):
+                data = {}  # the schema problem is reported; the name stays resolvable
+            node = _Node(qname, short, parent, data, unit, spath)
+            self.nodes[qname] = node
+            names.append(qname)
+            if unit.is_broken((*spath, "states")) or unit.is_broken((*spath, "initial")) or \
+                    spath in unit.broken:
+                continue
+            if "states" in data:
+                node.children = self.build_states(unit, data["states"], (*path, short, "states"),
+                                                  qname, stack)
+                node.initial = self.child_ref(node, data["initial"], (*node.path, "initial"))
+            elif "use" in data and not unit.is_broken((*spath, "with")):
+                self.build_use(node, stack)
+        return names
+
+    def child_ref(self, node: _Node, name: str, path: JsonPath) -> str | None:
+        qname = f"{node.qname}.{name}"
+        if qname in node.children:
+            return qname
+        shorts = [c.rsplit(".", 1)[-1] for c in node.children]
+        self.problems.add(node.unit, path, "ML300",
+                          f"initial state '{name}' is not a child of '{node.short}'",
+                          hint=suggestion_hint(name, shorts, "child states"))
+        return None
+
+    def build_use(self, node: _Node, stack: tuple[Path, ...]) -> None:
+        unit = node.unit
+        raw = node.data["use"]
+        upath = (*node.path, "use")
+        target = self.contained_path(unit, raw, upath, what="sub-mission")
+        if target is None:
+            return
+        if target in stack:
+            chain = " -> ".join(str(p.relative_to(self.root_dir))
+                                for p in (*stack[stack.index(target):], target))
+            self.problems.add(unit, upath, "ML309", f"'use: {raw}' makes a cycle: {chain}",
+                              hint="a sub-mission cannot use itself, directly or indirectly")
+            return
+        shown = display_path(target)
+        loaded = load_file(target, shown)
+        if not loaded.ok:
+            self.problems.items.extend(loaded.diagnostics)
+            return
+        schema_problems = validate_data(loaded.data, loaded.source)
+        if schema_problems:
+            self.problems.items.extend(schema_problems)
+            return
+        sub = _Unit(target, shown, loaded.source, loaded.data)  # type: ignore[arg-type]
+        for key in ROOT_ONLY_KEYS:
+            if key in sub.data:
+                self.problems.add(sub, (key,), "ML310", f"'{key}' can only be set in the root "
+                                  f"mission, not in a sub-mission bound with 'use'", key=True,
+                                  hint=f"move it to {unit.display}")
+        bindings = {k: (v, unit, (*node.path, "with", k))
+                    for k, v in (node.data.get("with") or {}).items()}
+        sub.params = self.params(sub, sub.data.get("params") or {}, ("params",), bindings)
+        if shown not in self.files:
+            self.files.append(shown)
+        self.collect_events(sub)
+        node.used_file = shown
+        node.children = self.build_states(sub, sub.data["states"], ("states",), node.qname,
+                                          (*stack, target))
+        node.initial = f"{node.qname}.{sub.data['initial']}"
+        if node.initial not in self.nodes:
+            shorts = [c.rsplit(".", 1)[-1] for c in node.children]
+            self.problems.add(sub, ("initial",), "ML300", f"initial state "
+                              f"'{sub.data['initial']}' is not a state of this sub-mission",
+                              hint=suggestion_hint(sub.data["initial"], shorts, "states"))
+            node.initial = None
+
+    def resolve_ref(self, unit: _Unit, ref: str, scope: str | None, path: JsonPath,
+                    what: str = "state") -> str | None:
+        found = self.find_state(ref, scope)
+        if isinstance(found, str):
+            return found
+        if found:  # several candidates
+            self.problems.add(unit, path, "ML312", f"'{ref}' is ambiguous: it names "
+                              + ", ".join(f"'{c}'" for c in found),
+                              hint="write the full dotted path of the state you mean")
+            return None
+        shorts = {q.rsplit(".", 1)[-1] for q in self.nodes} | set(self.nodes)
+        self.problems.add(unit, path, "ML300", f"unknown {what} '{ref}'",
+                          hint=suggestion_hint(ref, shorts, "states"))
+        return None
+
+    def find_state(self, ref: str, scope: str | None) -> str | list[str] | None:
+        """Lexical lookup: the scope's children, then each enclosing scope, then a unique
+        suffix anywhere in the mission."""
+        current = scope
+        while True:
+            candidate = f"{current}.{ref}" if current else ref
+            if candidate in self.nodes:
+                return candidate
+            if current is None:
+                break
+            current = self.nodes[current].parent
+        matches = [q for q in self.nodes if q.endswith("." + ref)]
+        if len(matches) == 1:
+            return matches[0]
+        return matches or None
+
+    def behavior_class(self, name: str, where: tuple[_Unit, JsonPath] | None
+                       ) -> type[Behavior] | None:
+        if name in self.behavior_classes:
+            return self.behavior_classes[name]
+        try:
+            cls = self.registry.get(name)
+        except (UnknownPlugin, PluginLoadError) as exc:
+            if where is not None:
+                self.problems.add(where[0], where[1], "ML301", exc.message, hint=exc.hint)
+            return None
+        self.behavior_classes[name] = cls
+        return cls
+
+    # ------------------------------------------------------------------ states
+    def state(self, node: _Node) -> ir.State | None:
+        data, unit, path = node.data, node.unit, node.path
+        origin = self.origin(unit, path)
+        shape_ok = path not in unit.broken
+        behavior_name = data.get("behavior") if shape_ok else None
+        params: Mapping[str, Any] = ir.EMPTY
+        outcomes: tuple[str, ...] = ()
+        failures: tuple[str, ...] = ()
+        if behavior_name is not None:
+            cls = self.behavior_class(behavior_name, (unit, (*path, "behavior")))
+            if cls is not None and not unit.is_broken((*path, "with")):
+                params = self.behavior_params(cls, data.get("with") or {}, unit, path)
+                outcomes = outcomes_of(cls)
+                failures = (*cls.failure_outcomes, "error")
+        if "final" in data:
+            kind = ir.StateKind.FINAL
+        elif node.children or "states" in data or "use" in data:
+            kind = ir.StateKind.COMPOSITE
+            finals = {self.nodes[c].data.get("final") for c in node.children}
+            outcomes = tuple(o for o, f in ((ir.COMPOSITE_DONE, "success"),
+                                            (ir.COMPOSITE_FAILED, "failure")) if f in finals)
+            failures = (ir.COMPOSITE_FAILED,) if "failure" in finals else ()
+        else:
+            kind = ir.StateKind.SIMPLE
+        items = data.get("transitions")
+        transitions: tuple[ir.Transition, ...] = ()
+        if isinstance(items, list):
+            transitions = tuple(
+                t for i, item in enumerate(items)
+                if isinstance(item, dict) and not unit.is_broken((*path, "transitions", i))
+                and (t := self.transition(node, i, item, kind, behavior_name, outcomes))
+                is not None
+            )
+        return ir.State(
+            name=node.qname,
+            short_name=node.short,
+            parent=node.parent,
+            kind=kind,
+            behavior=behavior_name,
+            params=params,
+            outcomes=outcomes,
+            failure_outcomes=failures,
+            enter=self.actions_at(unit, data, (*path, "enter")),
+            exit=self.actions_at(unit, data, (*path, "exit")),
+            transitions=transitions,
+            children=tuple(node.children),
+            initial=node.initial,
+            final=ir.FinalKind(data["final"]) if data.get("final") in FINAL_KINDS else None,
+            used_file=node.used_file,
+            description=data.get("description", ""),
+            origin=origin,
+        )
+
+    def behavior_params(self, cls: type[Behavior], given: Mapping[str, Any], unit: _Unit,
+                        path: JsonPath) -> Mapping[str, Any]:
+        schema = cls.params_schema
+        props: Mapping[str, Any] = schema.get("properties", {})
+        closed = schema.get("additionalProperties", True) is False
+        out: dict[str, Any] = {}
+        wpath = (*path, "with")
+        for key, raw in given.items():
+            kpath = (*wpath, key)
+            prop = props.get(key)
+            if prop is None:
+                if closed:
+                    self.problems.add(unit, kpath, "ML302",
+                                      f"behavior '{cls.name}' has no param '{key}'",
+                                      hint=suggestion_hint(key, props, "params"), key=True)
+                else:
+                    out[key] = self.substitute(unit, raw, kpath)
+                continue
+            value = self.behavior_value(cls, key, prop, raw, unit, kpath)
+            if value is not _Missing:
+                out[key] = value
+        for key in schema.get("required", ()):
+            if key not in given:
+                self.problems.add(unit, wpath if wpath in unit.source.values else path, "ML302",
+                                  f"behavior '{cls.name}' needs the param '{key}'",
+                                  hint=_param_doc(props.get(key, {})))
+        for key, prop in props.items():
+            if key not in out and key not in given and "default" in prop:
+                default = prop["default"]
+                if UNIT_KEYWORD in prop:
+                    try:
+                        default = parse_quantity(default).value
+                    except UnitError:
+                        pass  # check_behavior reports bad defaults to the plugin's author
+                out[key] = default
+        return ir.frozen_map(out)
+
+    def behavior_value(self, cls: type[Behavior], key: str, prop: Mapping[str, Any], raw: Any,
+                       unit: _Unit, path: JsonPath) -> Any:
+        if UNIT_KEYWORD in prop:
+            _, dim = _parse_unit(prop[UNIT_KEYWORD])
+            before = len(self.problems.items)
+            value = self.quantity(unit, raw, dim, path)
+            if value is None:
+                for i in range(before, len(self.problems.items)):
+                    d = self.problems.items[i]
+                    self.problems.items[i] = Diagnostic(
+                        d.file, d.line, d.column, "ML302",
+                        f"param '{key}' of behavior '{cls.name}': {d.message}", d.path,
+                        d.hint, d.severity, d.source_line)
+                return _Missing
+            number = next((b for b in prop.get("anyOf", ()) if b.get("type") == "number"), {})
+            for bound, op, word in (("minimum", float.__lt__, "at least"),
+                                    ("exclusiveMinimum", float.__le__, "more than"),
+                                    ("maximum", float.__gt__, "at most"),
+                                    ("exclusiveMaximum", float.__ge__, "less than")):
+                if bound in number and op(float(value), float(number[bound])):
+                    self.problems.add(unit, path, "ML302",
+                                      f"param '{key}' of behavior '{cls.name}' must be {word} "
+                                      f"{_show(number[bound], dim)}, got {_show(value, dim)}",
+                                      hint=_param_doc(prop))
+                    return _Missing
+            return value
+        value = self.substitute(unit, raw, path)
+        if value is _Missing:
+            return _Missing
+        for error in _prop_validator(cls, key).iter_errors(value):
+            self.problems.add(unit, (*path, *error.absolute_path), "ML302",
+                              f"param '{key}' of behavior '{cls.name}': "
+                              f"{_schema_message(error)}", hint=_param_doc(prop))
+            return _Missing
+        return value
+
+    # ------------------------------------------------------------------ transitions
+    def transition(self, node: _Node, index: int, data: Mapping[str, Any],
+                   kind: ir.StateKind, behavior: str | None, outcomes: tuple[str, ...]
+                   ) -> ir.Transition | None:
+        unit = node.unit
+        path = (*node.path, "transitions", index)
+        ok = True
+        target = self.resolve_ref(unit, data["to"], node.parent, (*path, "to"))
+        ok &= target is not None
+        event = data.get("event")
+        if event is not None and not self.check_event(unit, event, (*path, "event")):
+            ok = False
+        outcome = data.get("outcome")
+        unresolved = behavior is not None and behavior not in self.behavior_classes
+        if outcome is not None and outcome not in outcomes and outcome != "error" and \
+                not unresolved:
+            ok = False
+            if kind is ir.StateKind.COMPOSITE:
+                hint = ("a composite state finishes with 'done' when a child 'final: success' "
+                        "state is reached and 'failed' for 'final: failure'")
+                msg = f"composite state '{node.short}' cannot finish with outcome '{outcome}'"
+            elif behavior is None:
+                msg = f"state '{node.short}' runs no behavior, so it has no outcome '{outcome}'"
+                hint = "use event, when or after, or give the state a behavior"
+            else:
+                msg = f"behavior '{behavior}' has no outcome '{outcome}'"
+                hint = suggestion_hint(outcome, outcomes, "outcomes")
+            self.problems.add(unit, (*path, "outcome"), "ML303", msg, hint=hint)
+        guard = None
+        if "when" in data:
+            guard = self.guard(unit, data["when"], (*path, "when"), node.parent)
+            ok &= guard is not None
+        after_s = None
+        if "after" in data:
+            after_s = self.duration(unit, data["after"], (*path, "after"))
+            ok &= after_s is not None
+        retry = None
+        if "retry" in data:
+            r = data["retry"]
+            max_raw = self.substitute(unit, r["max"], (*path, "retry", "max"))
+            then = self.resolve_ref(unit, r["then"], node.parent, (*path, "retry", "then"))
+            if max_raw is _Missing or then is None:
+                ok = False
+            elif isinstance(max_raw, bool) or not isinstance(max_raw, int) or max_raw < 1:
+                self.problems.add(unit, (*path, "retry", "max"), "ML314",
+                                  f"retry.max must be a whole number of at least 1, got "
+                                  f"{max_raw!r}")
+                ok = False
+            else:
+                retry = ir.Retry(max_raw, then)
+        actions = self.action_list(unit, data.get("do"), (*path, "do"))
+        if not ok or target is None:
+            return None
+        trigger = next(ir.TriggerKind(k) for k in ("event", "outcome", "after", "when")
+                       if k in data)
+        return ir.Transition(
+            source=node.qname, index=index, trigger=trigger, target=target, event=event,
+            outcome=outcome, guard=guard, after_s=after_s, actions=actions,
+            recovery=bool(data.get("recovery", False)), retry=retry,
+            description=data.get("description", ""), origin=self.origin(unit, path),
+        )
+
+    def interrupt(self, unit: _Unit, index: int, data: Mapping[str, Any]) -> ir.Interrupt | None:
+        path = ("interrupts", index)
+        target = self.resolve_ref(unit, data["to"], None, (*path, "to"))
+        guard = None
+        ok = target is not None
+        if "when" in data:
+            guard = self.guard(unit, data["when"], (*path, "when"), None)
+            ok &= guard is not None
+        event = data.get("event")
+        if event is not None:
+            ok &= self.check_event(unit, event, (*path, "event"))
+        excepted: set[str] = set()
+        for i, name in enumerate(data.get("except") or ()):
+            q = self.resolve_ref(unit, name, None, (*path, "except", i))
+            if q is None:
+                ok = False
+                continue
+            excepted.update(n for n in self.nodes if n == q or n.startswith(q + "."))
+        actions = self.action_list(unit, data.get("do"), (*path, "do"))
+        if not ok or target is None:
+            return None
+        return ir.Interrupt(index, target, guard, event, frozenset(excepted), actions,
+                            data.get("description", ""), self.origin(unit, path))
+
+    def check_event(self, unit: _Unit, event: str, path: JsonPath) -> bool:
+        if event in self.events:
+            return True
+        self.problems.add(unit, path, "ML304", f"event '{event}' is not declared",
+                          hint=suggestion_hint(event, self.events, "events") +
+                          " Declare it under 'events:'.")
+        return False
+
+    def guard(self, unit: _Unit, text: str, path: JsonPath, scope: str | None
+              ) -> ir.Guard | None:
+        params = {k: v.for_guard() for k, v in unit.params.items()}
+        column = self.text_column(unit, path, text)
+        try:
+            parsed = parse_guard(text)
+        except GuardError as exc:
+            self.guard_problem(unit, path, exc, column)
+            return None
+
+        def resolve_state(name: str) -> str | None:
+            found = self.find_state(name, scope)
+            return found if isinstance(found, str) else None
+
+        checked, errors = check_guard(parsed, signals=self.catalogue, params=params,
+                                      resolve_state=resolve_state)
+        for exc in errors:
+            self.guard_problem(unit, path, exc, column)
+        if errors or checked is None:
+            return None
+        self.signals_used.update(checked.signals_used)
+        return ir.Guard(text, checked.evaluate, checked.hold_s, checked.signals_used,
+                        checked.states_used, self.origin(unit, path))
+
+    def guard_problem(self, unit: _Unit, path: JsonPath, exc: GuardError, column: int) -> None:
+        m = unit.source.mark(path)
+        self.problems.items.append(Diagnostic(unit.display, m.line, column + exc.offset,
+                                              exc.code, f"in guard: {exc.message}", path,
+                                              exc.hint, source_line=unit.source.line_text(m.line)))
+
+    def text_column(self, unit: _Unit, path: JsonPath, text: str) -> int:
+        """Column where the first character of a scalar's text stands (quotes skipped)."""
+        m = unit.source.mark(path)
+        line = unit.source.line_text(m.line) or ""
+        at = line[m.column - 1:]
+        if at.startswith(text):
+            return m.column
+        if at[:1] in "'\"" and at[1:].startswith(text):
+            return m.column + 1
+        found = line.find(text)
+        return found + 1 if found >= 0 else m.column
+
+    def actions_at(self, unit: _Unit, data: Mapping[str, Any], path: JsonPath
+                   ) -> tuple[ir.Action, ...]:
+        if unit.is_broken(path):
+            return ()
+        return self.action_list(unit, data.get(path[-1]), path)
+
+    def action_list(self, unit: _Unit, items: Sequence[Any] | None, path: JsonPath
+                    ) -> tuple[ir.Action, ...]:
+        out = []
+        registry = actions()
+        for i, item in enumerate(items or ()):
+            ipath = (*path, i)
+            if isinstance(item, str):
+                name, arg, has_arg = item, None, False
+            else:
+                name, arg = next(iter(item.items()))
+                has_arg = True
+            try:
+                spec = registry.get(name)
+            except (UnknownPlugin, PluginLoadError) as exc:
+                self.problems.add(unit, ipath, "ML315", exc.message, hint=exc.hint)
+                continue
+            arg = self.substitute(unit, arg, (*ipath, name)) if has_arg else None
+            if arg is _Missing or not self.check_action(unit, spec, arg, has_arg, ipath):
+                continue
+            out.append(ir.Action(name, arg, self.origin(unit, ipath)))
+        return tuple(out)
+
+    def check_action(self, unit: _Unit, spec: ActionSpec, arg: Any, has_arg: bool,
+                     path: JsonPath) -> bool:
+        if spec.args_schema is None:
+            if has_arg and arg is not None:
+                self.problems.add(unit, path, "ML315", f"action '{spec.name}' takes no argument",
+                                  hint=f"write '- {spec.name}'")
+                return False
+            return True
+        if not has_arg:
+            self.problems.add(unit, path, "ML315", f"action '{spec.name}' needs an argument",
+                              hint=spec.examples[0] if spec.examples else spec.doc)
+            return False
+        from jsonschema import Draft202012Validator
+
+        for error in Draft202012Validator(dict(spec.args_schema)).iter_errors(arg):
+            self.problems.add(unit, (*path, spec.name), "ML315",
+                              f"action '{spec.name}': {_schema_message(error)}",
+                              hint=spec.examples[0] if spec.examples else None)
+            return False
+        if spec.refers_to == "event":
+            return self.check_event(unit, arg, (*path, spec.name))
+        return True
+
+
+class _MissingType:
+    def __repr__(self) -> str:
+        return "<missing>"
+
+
+_Missing: Any = _MissingType()
+
+
+@cache
+def _prop_validator(cls: type[Behavior], key: str) -> Any:
+    from jsonschema import Draft202012Validator
+
+    return Draft202012Validator(dict(cls.params_schema["properties"][key]))
+
+
+def _schema_message(error: Any) -> str:
+    if error.validator == "enum":
+        return "expected one of " + ", ".join(repr(v) for v in error.validator_value) + \
+            f", got {error.instance!r}"
+    if error.validator == "type":
+        return f"expected {error.validator_value}, got {_type_words(error.instance)}"
+    return str(error.message)
+
+
+def _param_doc(prop: Mapping[str, Any]) -> str | None:
+    doc = prop.get("description")
+    if not doc:
+        return None
+    default = prop.get("default")
+    return f"{doc}" + (f" (default {default})" if default is not None else "")
+
+
+def _type_words(value: Any) -> str:
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, (int, float)):
+        return f"the number {value}"
+    if isinstance(value, str):
+        return f"the text '{value}'"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, dict):
+        return "a mapping"
+    return "null" if value is None else type(value).__name__
+
+
+def _what(value: ParamValue) -> str:
+    if value.dim is None:
+        return _type_words(value.value)
+    return describe(value.dim, article=True, unit=True)
+
+
+def _show(value: float, dim: Dim | None) -> str:
+    if dim is None or dim == DIMENSIONLESS:
+        return f"{value:g}"
+    return f"{value:g} {dim}"

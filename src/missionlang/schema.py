@@ -1,0 +1,301 @@
+"""The JSON Schema of missions: loading it, checking data against it, composing behaviors into it.
+
+Owns schemas/mission.schema.json (shipped in the wheel, read with importlib.resources), the
+translation of jsonschema errors into diagnostics with line, column and a readable message, and
+``compose_with_behaviors`` for editor completion of ``with:`` blocks. Imports the loader's source
+map and diagnostics only; must not import the compiler or anything later.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from collections.abc import Iterable, Mapping
+from functools import cache
+from importlib import resources
+from typing import Any
+
+from missionlang.diagnostics import Diagnostic, suggestion_hint
+from missionlang.loader import SourceMap
+
+SCHEMA_FILE = "mission.schema.json"
+SCHEMA_COMMENT_PREFIX = "# yaml-language-server: $schema="
+
+
+@cache
+def mission_schema() -> dict[str, Any]:
+    """The mission schema as shipped (a fresh deep copy is cheap enough where one is needed)."""
+    text = resources.files("missionlang").joinpath("schemas", SCHEMA_FILE).read_text("utf-8")
+    return json.loads(text)
+
+
+def schema_id() -> str:
+    return str(mission_schema()["$id"])
+
+
+@cache
+def _validator() -> Any:
+    from jsonschema import Draft202012Validator
+
+    return Draft202012Validator(mission_schema())
+
+
+@cache
+def _def_names() -> dict[int, str]:
+    """Identity of each $defs subschema → its name, to tell which definition an error is in."""
+    return {id(sub): name for name, sub in mission_schema()["$defs"].items()}
+
+
+def _type_name(value: object) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, (int, float)):
+        return f"{value:g}"
+    if isinstance(value, str):
+        return f"the text '{value}'" if len(value) < 40 else "text"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, dict):
+        return "a mapping"
+    return type(value).__name__
+
+
+_TYPE_WORDS = {
+    "object": "a mapping",
+    "array": "a list",
+    "string": "text",
+    "number": "a number",
+    "integer": "a whole number",
+    "boolean": "true or false",
+    "null": "null",
+}
+
+_DEF_EXPECT = {
+    "identifier": "a name (letters, digits, underscores; not starting with a digit)",
+    "state_ref": "a state name (or a dotted path outer.inner)",
+    "quantity": "a number or a quantity with a unit, such as '500 ms' or '5 cm'",
+    "duration": "a non-negative duration, such as 20 (seconds), '500 ms' or '$timeout'",
+    "frequency": "a positive frequency, such as 50 (Hz) or '50 Hz'",
+    "count": "a whole number of at least 1 (or a $param)",
+    "action": "an action: a name or a one-key mapping such as 'log: text'",
+    "param_ref": "a parameter reference such as '$grip_timeout'",
+}
+
+_TRIGGERS = ("event", "outcome", "when", "after")
+
+
+def validate_data(data: object, source: SourceMap) -> list[Diagnostic]:
+    """Every schema problem of ``data``, as diagnostics in document order."""
+    problems: list[Diagnostic] = []
+    seen: set[tuple[tuple[object, ...], str]] = set()
+    for error in _validator().iter_errors(data):
+        for d in _translate(error, source):
+            key = (d.path, d.message)
+            if key not in seen:
+                seen.add(key)
+                problems.append(d)
+    problems.sort(key=lambda d: (d.line, d.column, d.message))
+    return problems
+
+
+def _translate(error: Any, source: SourceMap) -> Iterable[Diagnostic]:
+    path = tuple(error.absolute_path)
+    validator = error.validator
+    instance = error.instance
+    schema = error.schema
+    def_name = _def_names().get(id(schema))
+
+    if validator == "additionalProperties" and isinstance(instance, dict):
+        allowed = list(schema.get("properties", {}))
+        extra = [k for k in instance if k not in schema.get("properties", {})]
+        where = _where(path)
+        for key in extra:
+            yield source.diagnostic(
+                (*path, key), "ML201", f"unknown key '{key}'{where}",
+                hint=suggestion_hint(key, allowed, "keys"), key=True,
+            )
+        return
+    if validator == "required":
+        missing = [k for k in error.validator_value if k not in instance]
+        for key in missing:
+            yield source.diagnostic(path, "ML202", f"missing required key '{key}'{_where(path)}",
+                                    hint=_required_hint(key), key=bool(path))
+        return
+    if validator == "oneOf" and def_name in ("transition", "interrupt"):
+        yield _trigger_problem(def_name, instance, path, source)
+        return
+    if validator == "not" and def_name == "state" or (
+        validator in ("not", "required") and path and _is_state_path(path)
+    ):
+        yield _state_shape_problem(error, instance, path, source)
+        return
+    if validator in ("anyOf", "oneOf") and def_name in _DEF_EXPECT:
+        yield source.diagnostic(
+            path, "ML203", f"expected {_DEF_EXPECT[def_name]}, got {_type_name(instance)}",
+        )
+        return
+    if validator == "pattern" and def_name in _DEF_EXPECT:
+        yield source.diagnostic(
+            path, "ML203", f"expected {_DEF_EXPECT[def_name]}, got {_type_name(instance)}",
+        )
+        return
+    if validator == "propertyNames":
+        # The offending key is the one that does not match; report it at the key.
+        for key in instance if isinstance(instance, dict) else ():
+            if not _is_identifier(key):
+                yield source.diagnostic(
+                    (*path, key), "ML203",
+                    f"'{key}' is not a valid name{_where(path)}",
+                    hint="names use letters, digits and underscores and do not start with "
+                    "a digit", key=True,
+                )
+        return
+    if validator == "type":
+        expected = error.validator_value
+        words = (
+            " or ".join(_TYPE_WORDS.get(t, t) for t in expected)
+            if isinstance(expected, list) else _TYPE_WORDS.get(expected, expected)
+        )
+        yield source.diagnostic(path, "ML203", f"expected {words}, got {_type_name(instance)}")
+        return
+    if validator == "const":
+        yield source.diagnostic(
+            path, "ML203", f"expected {json.dumps(error.validator_value)}, got "
+            f"{_type_name(instance)}",
+            hint="this file is missionlang version 1: write 'missionlang: 1'"
+            if path == ("missionlang",) else None,
+        )
+        return
+    if validator == "enum":
+        choices = ", ".join(json.dumps(c) for c in error.validator_value)
+        yield source.diagnostic(path, "ML203", f"expected one of {choices}, got "
+                                f"{_type_name(instance)}")
+        return
+    if validator in ("minProperties", "minItems", "minLength"):
+        yield source.diagnostic(path, "ML203", f"must not be empty{_where(path[:-1])}")
+        return
+    if validator == "maxProperties":
+        yield source.diagnostic(path, "ML203", "an action is a mapping with exactly one key "
+                                "(the action's name)", hint="split it into several list items")
+        return
+    yield source.diagnostic(path, "ML200", error.message)
+
+
+def _is_identifier(key: object) -> bool:
+    return isinstance(key, str) and key.isidentifier() and key.isascii()
+
+
+def _is_state_path(path: tuple[object, ...]) -> bool:
+    return len(path) >= 2 and path[-2] == "states"
+
+
+def _where(path: tuple[object, ...]) -> str:
+    if not path:
+        return " at the top level"
+    if len(path) >= 2 and path[-2] == "states":
+        return f" in state '{path[-1]}'"
+    if len(path) >= 2 and path[-2] == "transitions":
+        return " in a transition"
+    if len(path) >= 2 and path[-2] == "interrupts":
+        return " in an interrupt"
+    return f" in '{path[-1]}'" if isinstance(path[-1], str) else ""
+
+
+def _required_hint(key: str) -> str | None:
+    return {
+        "initial": "name the state the mission (or composite state) starts in",
+        "states": "a mission needs a 'states' mapping",
+        "missionlang": "start the file with 'missionlang: 1'",
+        "name": "give the mission a name",
+        "to": "every transition names its target with 'to:'",
+        "then": "'retry' needs 'then:', the state to go to when the retries are used up",
+        "max": "'retry' needs 'max:', the number of retries",
+        "default": "the long form of a param is {default: ..., unit: ..., description: ...}",
+    }.get(key)
+
+
+def _trigger_problem(kind: str, instance: object, path: tuple[object, ...],
+                     source: SourceMap) -> Diagnostic:
+    allowed = ("when", "event") if kind == "interrupt" else _TRIGGERS
+    present = [k for k in allowed if isinstance(instance, dict) and k in instance]
+    noun = "an interrupt" if kind == "interrupt" else "a transition"
+    options = ", ".join(allowed)
+    if not present:
+        return source.diagnostic(path, "ML204", f"{noun} needs a trigger: one of {options}",
+                                 hint="e.g. 'outcome: reached', 'event: pick', "
+                                 "'after: 20 s' or 'when: battery.percent < 25'")
+    if kind == "transition" and "after" in present and "when" in present and len(present) == 2:
+        return source.diagnostic(
+            (*path, "when"), "ML204", "'when' cannot be combined with 'after'", key=True,
+            hint="'when' is an extra condition on 'event' or 'outcome' only; for a guard "
+            "that must hold for a while write 'when: EXPR for DURATION'",
+        )
+    second = present[1]
+    return source.diagnostic(
+        (*path, second), "ML204",
+        f"{noun} has more than one trigger ({' and '.join(present)})", key=True,
+        hint="use exactly one of event, outcome, when, after (when may also guard an "
+        "event or an outcome); split it into two transitions",
+    )
+
+
+def _state_shape_problem(error: Any, instance: object, path: tuple[object, ...],
+                         source: SourceMap) -> Diagnostic:
+    keys = set(instance) if isinstance(instance, dict) else set()
+    name = path[-1] if path else "?"
+    if "final" in keys and keys & {"transitions", "states", "use"}:
+        bad = next(k for k in ("transitions", "states", "use") if k in keys)
+        return source.diagnostic((*path, bad), "ML205",
+                                 f"final state '{name}' cannot have '{bad}'", key=True,
+                                 hint="a final state ends the mission or its composite; "
+                                 "remove 'final' or the transitions")
+    if "states" in keys and "initial" not in keys:
+        return source.diagnostic((*path, "states"), "ML206",
+                                 f"composite state '{name}' has no 'initial' state", key=True,
+                                 hint="add 'initial:' naming one of its child states")
+    if "initial" in keys and "states" not in keys:
+        return source.diagnostic((*path, "initial"), "ML206",
+                                 f"state '{name}' has 'initial' but no child 'states'", key=True)
+    for a, b in (("behavior", "states"), ("behavior", "use"), ("states", "use"),
+                 ("initial", "use")):
+        if a in keys and b in keys:
+            return source.diagnostic((*path, b), "ML205",
+                                     f"state '{name}' cannot have both '{a}' and '{b}'", key=True,
+                                     hint="a state runs one behavior, or holds child states, "
+                                     "or binds a sub-mission with 'use'")
+    if "with" in keys:
+        return source.diagnostic((*path, "with"), "ML205",
+                                 f"state '{name}' has 'with' but no 'behavior' or 'use'",
+                                 key=True)
+    return source.diagnostic(path, "ML200", error.message)
+
+
+def compose_with_behaviors(behaviors: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    """The mission schema with each behavior's params schema applied to ``with:``.
+
+    ``behaviors`` maps a behavior name to the JSON Schema of its params. The result lists the
+    names for completion and adds, per behavior, ``if behavior == name then with: <schema>`` so an
+    editor checks each ``with:`` block against the behavior the state names.
+    """
+    schema = copy.deepcopy(mission_schema())
+    state = schema["$defs"]["state"]
+    names = sorted(behaviors)
+    if names:
+        state["properties"]["behavior"] = {
+            "description": state["properties"]["behavior"]["description"],
+            "enum": names,
+        }
+    schema["$defs"]["behavior_params"] = {}
+    for name in names:
+        params = copy.deepcopy(dict(behaviors[name]))
+        params.pop("$schema", None)
+        params.pop("$id", None)
+        schema["$defs"]["behavior_params"][name] = params
+        state["allOf"].append({
+            "if": {"required": ["behavior"], "properties": {"behavior": {"const": name}}},
+            "then": {"properties": {"with": {"$ref": f"#/$defs/behavior_params/{name}"}}},
+        })
+    schema["title"] = schema["title"] + " (with behaviors: " + (", ".join(names) or "none") + ")"
+    return schema

@@ -1,0 +1,64 @@
+"""Every file in missions/ is a fixture: it validates, names its schema, and a plain JSON Schema
+validator (check-jsonschema) accepts it too."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from missionlang.compiler import compile_file
+
+REPO = Path(__file__).resolve().parent.parent
+MISSIONS = sorted((REPO / "missions").rglob("*.yaml"))
+
+
+def _id(p: Path) -> str:
+    return str(p.relative_to(REPO / "missions"))
+
+
+def test_there_are_missions() -> None:
+    assert MISSIONS
+
+
+@pytest.mark.parametrize("path", MISSIONS, ids=_id)
+def test_mission_compiles(path: Path) -> None:
+    result = compile_file(path)
+    assert result.ok, "\n".join(d.message for d in result.diagnostics)
+    assert result.mission is not None and result.mission.states
+
+
+@pytest.mark.parametrize("path", MISSIONS, ids=_id)
+def test_mission_names_its_schema(path: Path) -> None:
+    first = path.read_text(encoding="utf-8").splitlines()[0]
+    prefix = "# yaml-language-server: $schema="
+    assert first.startswith(prefix)
+    schema = (path.parent / first[len(prefix):]).resolve()
+    assert schema == REPO / "schemas" / "mission.schema.json"
+
+
+def _check_jsonschema() -> list[str]:
+    exe = shutil.which("check-jsonschema", path=str(Path(sys.executable).parent))
+    exe = exe or shutil.which("check-jsonschema")
+    assert exe, "check-jsonschema is a test dependency (pip install '.[test]')"
+    return [exe]
+
+
+def test_check_jsonschema_accepts_every_mission() -> None:
+    cmd = [*_check_jsonschema(), "--schemafile", str(REPO / "schemas" / "mission.schema.json"),
+           *map(str, MISSIONS)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_check_jsonschema_rejects_a_broken_mission(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("missionlang: 1\nname: x\ninitial: a\nstates:\n  a:\n    transitions:\n"
+                   "      - {event: go, after: 1 s, to: a}\n", encoding="utf-8")
+    cmd = [*_check_jsonschema(), "--schemafile", str(REPO / "schemas" / "mission.schema.json"),
+           str(bad)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1
