@@ -247,7 +247,7 @@ class _Compiler:
             safe_state = self.resolve_ref(root, data["safe_state"], None, ("safe_state",))
         interrupts = tuple(
             self.interrupt(root, i, item) for i, item in enumerate(data.get("interrupts") or ())
-            if not root.is_broken(("interrupts", i))
+            if isinstance(item, dict) and ("interrupts", i) not in root.broken
         )
         states = {q: self.state(node) for q, node in list(self.nodes.items())}
         rate = self.quantity(root, data.get("rate", DEFAULT_RATE_HZ), _HERTZ, ("rate",))
@@ -667,17 +667,22 @@ class _Compiler:
 
     # ------------------------------------------------------------------ states
     def state(self, node: _Node) -> ir.State | None:
-        data, unit, path = node.data, node.unit, node.path
-        origin = self.origin(unit, path)
+        unit, path = node.unit, node.path
         shape_ok = path not in unit.broken
+        # Keys with a schema problem (already reported) are left out; transitions are sorted
+        # out one by one below.
+        data = {k: v for k, v in node.data.items()
+                if k == "transitions" or not unit.is_broken((*path, k))}
+        origin = self.origin(unit, path)
         behavior_name = data.get("behavior") if shape_ok else None
         params: Mapping[str, Any] = ir.EMPTY
         outcomes: tuple[str, ...] = ()
         failures: tuple[str, ...] = ()
         if behavior_name is not None:
             cls = self.behavior_class(behavior_name, (unit, (*path, "behavior")))
-            if cls is not None and not unit.is_broken((*path, "with")):
-                params = self.behavior_params(cls, data.get("with") or {}, unit, path)
+            if cls is not None:
+                if "with" in data or "with" not in node.data:  # a broken 'with' is skipped
+                    params = self.behavior_params(cls, data.get("with") or {}, unit, path)
                 outcomes = outcomes_of(cls)
                 failures = (*cls.failure_outcomes, "error")
         if "final" in data:
@@ -695,7 +700,7 @@ class _Compiler:
         if isinstance(items, list):
             transitions = tuple(
                 t for i, item in enumerate(items)
-                if isinstance(item, dict) and not unit.is_broken((*path, "transitions", i))
+                if isinstance(item, dict) and (*path, "transitions", i) not in unit.broken
                 and (t := self.transition(node, i, item, kind, behavior_name, outcomes))
                 is not None
             )
@@ -793,13 +798,17 @@ class _Compiler:
         return value
 
     # ------------------------------------------------------------------ transitions
-    def transition(self, node: _Node, index: int, data: Mapping[str, Any],
+    def transition(self, node: _Node, index: int, original: Mapping[str, Any],
                    kind: ir.StateKind, behavior: str | None, outcomes: tuple[str, ...]
                    ) -> ir.Transition | None:
         unit = node.unit
         path = (*node.path, "transitions", index)
-        ok = True
-        target = self.resolve_ref(unit, data["to"], node.parent, (*path, "to"))
+        # Keys with a schema problem (already reported) are skipped; the rest is still checked.
+        data = {k: v for k, v in original.items() if not unit.is_broken((*path, k))}
+        ok = len(data) == len(original)
+        target = None
+        if "to" in data:
+            target = self.resolve_ref(unit, data["to"], node.parent, (*path, "to"))
         ok &= target is not None
         event = data.get("event")
         if event is not None and not self.check_event(unit, event, (*path, "event")):
@@ -842,7 +851,7 @@ class _Compiler:
                 ok = False
             else:
                 retry = ir.Retry(max_raw, then)
-        actions = self.action_list(unit, data.get("do"), (*path, "do"))
+        actions = self.actions_at(unit, data, (*path, "do"))
         if not ok or target is None:
             return None
         trigger = next(ir.TriggerKind(k) for k in ("event", "outcome", "after", "when")
@@ -854,11 +863,15 @@ class _Compiler:
             description=data.get("description", ""), origin=self.origin(unit, path),
         )
 
-    def interrupt(self, unit: _Unit, index: int, data: Mapping[str, Any]) -> ir.Interrupt | None:
+    def interrupt(self, unit: _Unit, index: int, original: Mapping[str, Any]
+                  ) -> ir.Interrupt | None:
         path = ("interrupts", index)
-        target = self.resolve_ref(unit, data["to"], None, (*path, "to"))
+        data = {k: v for k, v in original.items() if not unit.is_broken((*path, k))}
+        target = None
+        if "to" in data:
+            target = self.resolve_ref(unit, data["to"], None, (*path, "to"))
         guard = None
-        ok = target is not None
+        ok = target is not None and len(data) == len(original)
         if "when" in data:
             guard = self.guard(unit, data["when"], (*path, "when"), None)
             ok &= guard is not None
@@ -872,7 +885,7 @@ class _Compiler:
                 ok = False
                 continue
             excepted.update(n for n in self.nodes if n == q or n.startswith(q + "."))
-        actions = self.action_list(unit, data.get("do"), (*path, "do"))
+        actions = self.actions_at(unit, data, (*path, "do"))
         if not ok or target is None:
             return None
         return ir.Interrupt(index, target, guard, event, frozenset(excepted), actions,

@@ -1,0 +1,113 @@
+"""``missionlang validate`` and ``schema`` as a user runs them: formats, exit codes, folders."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from missionlang.cli.app import app
+
+BAD = """missionlang: 1
+name: bad
+initial: a
+states:
+  a:
+    behavior: wiat
+    transitions:
+      - after: -2 s
+        to: b
+"""
+
+
+def _bad(tmp_path: Path) -> Path:
+    p = tmp_path / "bad.yaml"
+    p.write_text(BAD, encoding="utf-8")
+    return p
+
+
+def test_clean_missions_exit_0(runner: CliRunner, in_repo: Path) -> None:
+    result = runner.invoke(app, ["validate", "missions/"])
+    assert result.exit_code == 0, result.output
+    assert result.output.startswith("ok: ")
+
+
+def test_problems_exit_1_with_caret(runner: CliRunner, tmp_path: Path,
+                                    monkeypatch: object) -> None:
+    bad = _bad(tmp_path)
+    result = runner.invoke(app, ["validate", str(bad)])
+    assert result.exit_code == 1
+    lines = result.output.splitlines()
+    assert f"{bad}:6:15: ML301: unknown behavior 'wiat'" in lines
+    assert "    at $.states.a.behavior" in lines
+    assert "       6 |     behavior: wiat" in lines
+    assert "         |               ^" in lines
+    assert any(line.startswith(f"{bad}:8:") and "ML203" in line for line in lines)
+    assert any(line.startswith(f"{bad}:9:13: ML300: unknown state 'b'") for line in lines)
+    assert lines[-1] == "3 problems in 1 of 1 file"
+
+
+def test_json_format(runner: CliRunner, tmp_path: Path) -> None:
+    result = runner.invoke(app, ["validate", "--format", "json", str(_bad(tmp_path))])
+    assert result.exit_code == 1
+    items = json.loads(result.output)
+    assert [i["code"] for i in items] == ["ML301", "ML203", "ML300"]
+    first = items[0]
+    assert set(first) == {"file", "line", "column", "path", "code", "severity", "message",
+                          "hint"}
+    assert (first["line"], first["column"], first["path"]) == (6, 15, "$.states.a.behavior")
+    assert first["severity"] == "error"
+
+
+def test_json_format_clean_is_an_empty_list(runner: CliRunner, in_repo: Path) -> None:
+    result = runner.invoke(app, ["validate", "-f", "json", "missions/preflight.yaml"])
+    assert result.exit_code == 0 and json.loads(result.output) == []
+
+
+def test_github_format(runner: CliRunner, tmp_path: Path) -> None:
+    bad = _bad(tmp_path)
+    result = runner.invoke(app, ["validate", "--format", "github", str(bad)])
+    assert result.exit_code == 1
+    lines = result.output.splitlines()
+    assert len(lines) == 3
+    assert lines[0].startswith(f"::error file={bad},line=6,col=15,title=ML301::unknown behavior")
+
+
+def test_usage_errors_exit_2(runner: CliRunner, tmp_path: Path) -> None:
+    assert runner.invoke(app, ["validate", str(tmp_path / "nope.yaml")]).exit_code == 2
+    assert runner.invoke(app, ["validate"]).exit_code == 2
+    assert runner.invoke(app, ["validate", "--format", "xml", "x"]).exit_code == 2
+    (tmp_path / "m.yaml").write_text("x: 1\n")
+    assert runner.invoke(app, ["validate", "--set", "novalue", str(tmp_path)]).exit_code == 2
+    empty = tmp_path / "empty_dir"
+    empty.mkdir()
+    assert runner.invoke(app, ["validate", str(empty)]).exit_code == 2
+
+
+def test_folders_are_searched_recursively(runner: CliRunner, tmp_path: Path,
+                                          in_repo: Path) -> None:
+    result = runner.invoke(app, ["validate", "missions/", str(_bad(tmp_path))])
+    assert result.exit_code == 1
+    assert result.output.splitlines()[-1].startswith("3 problems in 1 of ")
+
+
+def test_set_overrides_reach_the_mission(runner: CliRunner, in_repo: Path) -> None:
+    ok = runner.invoke(app, ["validate", "missions/preflight.yaml", "--set", "settle=2 s"])
+    assert ok.exit_code == 0, ok.output
+    bad = runner.invoke(app, ["validate", "missions/preflight.yaml", "--set", "settle=2 m"])
+    assert bad.exit_code == 1 and "--set settle=2 m" in bad.output
+    out_of_range = runner.invoke(app, ["validate", "missions/preflight.yaml",
+                                       "--set", "handover_timeout=1 h"])
+    assert out_of_range.exit_code == 1 and "above its maximum" in out_of_range.output
+
+
+def test_the_installed_command_runs(repo: Path) -> None:
+    exe = Path(sys.executable).parent / "missionlang"
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "missionlang"]
+    proc = subprocess.run([*cmd, "validate", str(repo / "missions")], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr
