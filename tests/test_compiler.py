@@ -199,7 +199,7 @@ def test_behavior_params_are_validated(registry: Registry[type[Behavior]]) -> No
     cases = {
         "target: tree": "ML302",
         "target: package, distance: 3 m": "ML302",
-        "target: package, distance: 3 s": "ML302",
+        "target: package, distance: 3 s": "ML306",
         "target: package, speed: 0": "ML302",
         "target: package, colour: red": "ML302",
         "distance: 1 m": "ML302",
@@ -382,10 +382,12 @@ def test_use_paths_are_contained(tmp_path: Path, registry: Registry[type[Behavio
     assert [d.code for d in result.diagnostics] == [code]
 
 
-def test_use_cycle_through_two_files(tmp_path: Path, registry: Registry[type[Behavior]]) -> None:
+def test_use_cycle_through_two_files(tmp_path: Path, registry: Registry[type[Behavior]],
+                                     monkeypatch: pytest.MonkeyPatch) -> None:
     cyc = HEADER + "initial: s\nstates:\n  s:\n    use: {other}\n"
     write(tmp_path, "a.yaml", cyc.format(other="b.yaml"))
     write(tmp_path, "b.yaml", cyc.format(other="a.yaml"))
+    monkeypatch.chdir(tmp_path)
     result = compile_file(tmp_path / "a.yaml", registry=registry)
     assert [d.code for d in result.diagnostics] == ["ML309"]
     assert "a.yaml -> b.yaml -> a.yaml" in result.diagnostics[0].message

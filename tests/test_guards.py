@@ -211,7 +211,7 @@ def test_node_offsets_of_calls_params_and_states() -> None:
     assert isinstance(inner, Call) and (inner.offset, inner.length) == (11, 7)
     negation = inner.args[0]
     assert isinstance(negation, Neg) and (negation.offset, negation.length) == (15, 2)
-    assert expr.right == InState("Hover", 27, 19)
+    assert expr.right == InState("Hover", 37, 7)
 
 
 def test_nodes_are_frozen() -> None:
@@ -298,8 +298,8 @@ def test_guard_is_a_frozen_dataclass() -> None:
          "expected an operator, 'for' or end of guard, found '2'"),
         ("pose.z > 1 m)", "ML400", 12,
          "expected an operator, 'for' or end of guard, found ')'"),
-        ("(pose.z > 1 m", "ML400", 13,
-         "expected ')' to close the '(' at offset 0, found end of guard"),
+        ("(pose.z > 1 m", "ML400", 0,
+         "this '(' is not closed (found end of guard where ')' was expected)"),
         ("x * (y + ", "ML400", 9, "expected an expression after '+', found end of guard"),
         ("x > )", "ML400", 4, "expected an expression after '>', found ')'"),
         ("a<b<c", "ML400", 3, None),
@@ -326,7 +326,7 @@ def test_guard_is_a_frozen_dataclass() -> None:
         ("-not x", "ML400", 1, None),
         ("t > 1 s for 1 s for 2 s", "ML400", 16, None),
         ("t > 1 s for 2 s and x", "ML400", 16, None),
-        ("(t > 1 s for 2 s)", "ML400", 9, None),
+        ("(t > 1 s for 2 s)", "ML400", 0, None),
         ("for 2 s", "ML400", 0, None),
         ("abs() > 1", "ML400", 0, "abs() takes exactly 1 argument, got 0"),
         ("abs(x, y) > 1", "ML400", 0, "abs() takes exactly 1 argument, got 2"),
@@ -527,8 +527,8 @@ def test_well_typed_guards(text: str) -> None:
         ("pose.z > 1 m for $strict", "ML404", 17, None),
         ("$nope > t", "ML406", 0, "unknown parameter '$nope'"),
         ("t > 1 and $hieght > pose.z", "ML406", 10, None),
-        ("in_state(Nowhere)", "ML407", 0, "unknown state 'Nowhere' in in_state()"),
-        ("t > 1 or in_state('Approach')", "ML407", 9, None),
+        ("in_state(Nowhere)", "ML407", 9, "unknown state 'Nowhere' in in_state()"),
+        ("t > 1 or in_state('Approach')", "ML407", 18, None),
     ],
 )
 def test_check_errors(text: str, code: str, offset: int, message: str | None) -> None:
@@ -579,7 +579,7 @@ def test_collects_several_errors_at_once() -> None:
         ("ML401", 0),
         ("ML402", 50),
         ("ML406", 59),
-        ("ML407", 73),
+        ("ML407", 82),
         ("ML404", 99),
         ("ML404", 109),
     ]

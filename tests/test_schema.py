@@ -58,7 +58,7 @@ def test_schema_and_compiler_share_one_vocabulary(vocabulary: frozenset[str],
 
 
 def test_triggers_in_schema_match_compiler() -> None:
-    branches = _defs()["transition"]["oneOf"]
+    branches = _defs()["transition"]["anyOf"]
     triggers = {b["required"][0] for b in branches}
     assert triggers == {k.value for k in compiler.ir.TriggerKind}
 

@@ -42,6 +42,7 @@ INTERRUPT_KEYS = frozenset({"when", "event", "to", "except", "do", "description"
 RETRY_KEYS = frozenset({"max", "then"})
 PARAM_LONG_KEYS = frozenset({"default", "unit", "min", "max", "description"})
 FINAL_KINDS = frozenset(k.value for k in ir.FinalKind)
+_REQUIRED_KEYS = ("missionlang", "name", "initial", "states")
 ROOT_ONLY_KEYS = ("interrupts", "safe_state", "rate", "adapter", "world")
 
 DEFAULT_RATE_HZ = 50.0
@@ -116,6 +117,15 @@ class _Node:
     children: list[str] = field(default_factory=list)
     initial: str | None = None
     used_file: str | None = None
+    # Its children could not be built (a broken 'use' or 'states'): its outcomes are unknown.
+    incomplete: bool = False
+
+    def suspect(self) -> bool:
+        """True when the state itself has a problem already reported, so checks that depend on
+        its shape (which outcomes it has) would only repeat that problem."""
+        n = len(self.path)
+        return self.incomplete or any(b[:n] == self.path and len(b) <= n + 1
+                                      for b in self.unit.broken)
 
 
 class _Problems:
@@ -176,7 +186,8 @@ def _compile_loaded(path: Path, data: Any, source: SourceMap,
                     registry: Registry[type[Behavior]] | None,
                     signals: SignalCatalogue | None) -> CompileResult:
     problems = validate_data(data, source)
-    if any(_fatal(d.path) for d in problems):
+    skeleton = isinstance(data, dict) and all(k in data for k in _REQUIRED_KEYS)
+    if not skeleton or any(_fatal(d.path) for d in problems):
         return CompileResult(None, problems)
     unit = _Unit(path.resolve(), source.file, source, data,
                  broken=frozenset(d.path for d in problems))
@@ -307,8 +318,13 @@ class _Compiler:
                                   hint=suggestion_hint(name, out, "params"), key=True)
                 continue
             declared = out[name]
+            before = len(self.problems.items)
             raw = self.substitute(at_unit, raw, at_path)
-            bound = self.coerce_to(at_unit, declared, raw, at_path)
+            bound = None if raw is _Missing else self.coerce_to(at_unit, declared, raw, at_path)
+            for i in range(before, len(self.problems.items)):
+                d = self.problems.items[i]
+                self.problems.items[i] = dataclasses.replace(
+                    d, message=f"param '{name}' of sub-mission {unit.display}: {d.message}")
             if bound is not None:
                 out[name] = bound
         return out
@@ -507,7 +523,7 @@ class _Compiler:
         try:
             q = parse_quantity(raw)
         except UnitError as exc:
-            self.problems.add(unit, path, "ML306", exc.message, hint=exc.hint)
+            self.unit_problem(unit, path, raw, exc)
             return None
         if q.dim != expected and not (q.dim == DIMENSIONLESS and expected == DIMENSIONLESS):
             self.problems.add(unit, path, "ML306", f"expected "
@@ -515,6 +531,15 @@ class _Compiler:
                               f"'{raw}' ({describe(q.dim, article=True, unit=True)})")
             return None
         return q.value
+
+    def unit_problem(self, unit: _Unit, path: JsonPath, raw: str, exc: UnitError) -> None:
+        """A unit error, with the caret on the offending unit inside the text."""
+        offset = 0
+        if exc.offset is not None:
+            column = self.text_column(unit, path, raw)
+            offset = column - unit.source.mark(path).column + exc.offset
+        self.problems.add(unit, path, "ML306", exc.message, hint=exc.hint,
+                          column_offset=offset)
 
     def duration(self, unit: _Unit, raw: Any, path: JsonPath) -> float | None:
         value = self.quantity(unit, raw, _SECOND, path)
@@ -550,13 +575,12 @@ class _Compiler:
         for short, data in states.items():
             qname = f"{parent}.{short}" if parent else short
             spath = (*path, short)
-            if not isinstance(data, dict):
-                data = {}  # the schema problem is reported; the name stays resolvable
-            node = _Node(qname, short, parent, data, unit, spath)
+            node = _Node(qname, short, parent, data if isinstance(data, dict) else {}, unit, spath)
             self.nodes[qname] = node
             names.append(qname)
             if unit.is_broken((*spath, "states")) or unit.is_broken((*spath, "initial")) or \
-                    spath in unit.broken:
+                    spath in unit.broken or not isinstance(data, dict):
+                node.incomplete = True  # the schema problem is reported; the name resolves
                 continue
             if "states" in data:
                 node.children = self.build_states(unit, data["states"], (*path, short, "states"),
@@ -577,6 +601,7 @@ class _Compiler:
         return None
 
     def build_use(self, node: _Node, stack: tuple[Path, ...]) -> None:
+        node.incomplete = True  # until the sub-mission is bound
         unit = node.unit
         raw = node.data["use"]
         upath = (*node.path, "use")
@@ -584,8 +609,7 @@ class _Compiler:
         if target is None:
             return
         if target in stack:
-            chain = " -> ".join(str(p.relative_to(self.root_dir))
-                                for p in (*stack[stack.index(target):], target))
+            chain = " -> ".join(display_path(p) for p in (*stack, target))
             self.problems.add(unit, upath, "ML309", f"'use: {raw}' makes a cycle: {chain}",
                               hint="a sub-mission cannot use itself, directly or indirectly")
             return
@@ -614,6 +638,7 @@ class _Compiler:
         node.children = self.build_states(sub, sub.data["states"], ("states",), node.qname,
                                           (*stack, target))
         node.initial = f"{node.qname}.{sub.data['initial']}"
+        node.incomplete = False
         if node.initial not in self.nodes:
             shorts = [c.rsplit(".", 1)[-1] for c in node.children]
             self.problems.add(sub, ("initial",), "ML300", f"initial state "
@@ -771,7 +796,7 @@ class _Compiler:
                 for i in range(before, len(self.problems.items)):
                     d = self.problems.items[i]
                     self.problems.items[i] = Diagnostic(
-                        d.file, d.line, d.column, "ML302",
+                        d.file, d.line, d.column, d.code,
                         f"param '{key}' of behavior '{cls.name}': {d.message}", d.path,
                         d.hint, d.severity, d.source_line)
                 return _Missing
@@ -814,9 +839,9 @@ class _Compiler:
         if event is not None and not self.check_event(unit, event, (*path, "event")):
             ok = False
         outcome = data.get("outcome")
-        unresolved = behavior is not None and behavior not in self.behavior_classes
+        unknown = behavior is not None and behavior not in self.behavior_classes
         if outcome is not None and outcome not in outcomes and outcome != "error" and \
-                not unresolved:
+                not unknown and not node.suspect():
             ok = False
             if kind is ir.StateKind.COMPOSITE:
                 hint = ("a composite state finishes with 'done' when a child 'final: success' "
@@ -845,9 +870,10 @@ class _Compiler:
             if max_raw is _Missing or then is None:
                 ok = False
             elif isinstance(max_raw, bool) or not isinstance(max_raw, int) or max_raw < 1:
+                via = f"{r['max']} = " if isinstance(r["max"], str) else ""
                 self.problems.add(unit, (*path, "retry", "max"), "ML314",
                                   f"retry.max must be a whole number of at least 1, got "
-                                  f"{max_raw!r}")
+                                  f"{via}{max_raw!r}")
                 ok = False
             else:
                 retry = ir.Retry(max_raw, then)
@@ -894,8 +920,9 @@ class _Compiler:
     def check_event(self, unit: _Unit, event: str, path: JsonPath) -> bool:
         if event in self.events:
             return True
+        declared = [e for e in self.events if e != ir.ABORT_EVENT]
         self.problems.add(unit, path, "ML304", f"event '{event}' is not declared",
-                          hint=suggestion_hint(event, self.events, "events") +
+                          hint=suggestion_hint(event, declared, "events") +
                           " Declare it under 'events:'.")
         return False
 
@@ -979,14 +1006,14 @@ class _Compiler:
             return True
         if not has_arg:
             self.problems.add(unit, path, "ML315", f"action '{spec.name}' needs an argument",
-                              hint=spec.examples[0] if spec.examples else spec.doc)
+                              hint=f"e.g. '{spec.examples[0]}'" if spec.examples else spec.doc)
             return False
         from jsonschema import Draft202012Validator
 
         for error in Draft202012Validator(dict(spec.args_schema)).iter_errors(arg):
             self.problems.add(unit, (*path, spec.name), "ML315",
                               f"action '{spec.name}': {_schema_message(error)}",
-                              hint=spec.examples[0] if spec.examples else None)
+                              hint=f"e.g. '{spec.examples[0]}'" if spec.examples else None)
             return False
         if spec.refers_to == "event":
             return self.check_event(unit, arg, (*path, spec.name))
@@ -1022,7 +1049,12 @@ def _param_doc(prop: Mapping[str, Any]) -> str | None:
     if not doc:
         return None
     default = prop.get("default")
-    return f"{doc}" + (f" (default {default})" if default is not None else "")
+    if default is None:
+        return str(doc)
+    unit = prop.get(UNIT_KEYWORD)
+    if unit and isinstance(default, (int, float)) and not isinstance(default, bool):
+        default = f"{default:g} {unit}"
+    return f"{doc} (default {default})"
 
 
 def _type_words(value: Any) -> str:

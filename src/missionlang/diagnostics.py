@@ -93,7 +93,7 @@ def suggestion_hint(name: str, choices: Iterable[str], noun: str, limit: int = 1
     elif not allowed:
         return f"no {noun} are defined"
     shown = ", ".join(allowed[:limit]) + (", ..." if len(allowed) > limit else "")
-    parts.append(f"known {noun}: {shown}")
+    parts.append(f"known {noun}: {shown}.")
     return " ".join(parts)
 
 

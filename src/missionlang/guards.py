@@ -20,6 +20,7 @@ import operator
 import string
 from collections.abc import Callable, Container, Mapping
 from dataclasses import dataclass, field
+from functools import lru_cache
 from types import MappingProxyType
 from typing import Any, TypeAlias, cast
 
@@ -627,14 +628,14 @@ class _Parser:
             inner = self.expr(0, token)
             close = self.advance()
             if close.kind != "op" or close.text != ")":
+                is_for = close.kind == "kw" and close.text == "for"
                 raise GuardError(
                     SYNTAX_ERROR,
-                    f"expected ')' to close the '(' at offset {token.offset}, "
-                    f"found {close.describe()}",
-                    close.offset,
-                    "'for' is only allowed at the end of the whole guard"
-                    if close.kind == "kw" and close.text == "for" else None,
-                    close.length,
+                    f"this '(' is not closed (found {close.describe()} where ')' was expected)",
+                    token.offset,
+                    "'for' is only allowed at the end of the whole guard" if is_for
+                    else "add the missing ')'",
+                    token.length,
                 )
             return inner
         if kind == "op" and text == "-":
@@ -718,10 +719,11 @@ class _Parser:
                 close.offset,
                 length=close.length,
             )
-        offset, length = _span(name, close)
-        return self._made(InState(argument.text, offset, length))
+        # Point at the state name: that is what an "unknown state" error is about.
+        return self._made(InState(argument.text, argument.offset, argument.length))
 
 
+@lru_cache(maxsize=4096)
 def parse_guard(text: str) -> Guard:
     """Parse guard text into a :class:`Guard`; raises :class:`GuardError` on any problem."""
     if not isinstance(text, str):
@@ -1080,6 +1082,10 @@ class _Checker:
         for literal, other in ((node.right, left), (node.left, right)):
             if isinstance(literal, Number) and literal.has_unit and not other.flexible:
                 return f"write the value in {other.dim} ({describe(other.dim)})"
+        for param, mine, other in ((node.right, right, left), (node.left, left, right)):
+            if isinstance(param, Param) and not mine.flexible and not other.flexible:
+                return (f"'${param.name}' is {describe(mine.dim, article=True, unit=True)}; "
+                        f"compare it with {describe(mine.dim, article=True)}")
         return None
 
     def arithmetic(self, node: BinOp) -> _Typed:

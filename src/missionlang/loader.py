@@ -13,6 +13,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import yaml
 
@@ -34,7 +35,7 @@ _CORE_TAGS = {
     "tag:yaml.org,2002:seq",
     "tag:yaml.org,2002:map",
 }
-_NULL = {"", "~", "null"}
+_WORDS: dict[str, object] = {"": None, "~": None, "null": None, "true": True, "false": False}
 # y and n stay text: they are coordinate keys in goal poses.
 _YAML11_BOOLS = {"yes", "no", "on", "off", "true", "false"}
 _INT = re.compile(r"[-+]?[0-9]+\Z")
@@ -44,10 +45,11 @@ _FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?\Z")
 _NONFINITE = re.compile(r"[-+]?\.(inf|Inf|INF|nan|NaN|NAN)\Z")
 
 
-@dataclass(frozen=True)
-class Mark:
-    line: int  # 1-based
-    column: int  # 1-based
+class Mark(NamedTuple):
+    """A position in the file, both 1-based (a tuple: there are many of them)."""
+
+    line: int
+    column: int
 
 
 @dataclass
@@ -125,7 +127,7 @@ def read_source(path: Path, display: str | None = None) -> tuple[str | None, lis
         return None, [
             Diagnostic(
                 name, 0, 0, "ML106",
-                f"the file is {size / 1e6:.1f} MB; mission files are limited to "
+                f"the file is {size / 2**20:.1f} MiB; mission files are limited to "
                 f"{MAX_FILE_BYTES // (1024 * 1024)} MiB",
                 hint="split the mission into sub-missions with 'use:'",
             )
@@ -208,10 +210,27 @@ def _yaml_error(exc: yaml.MarkedYAMLError, source: SourceMap) -> Diagnostic:
             hint="YAML indents with spaces only; replace tabs with spaces",
             source_line=source.line_text(line),
         )
-    context = f" ({exc.context.strip()})" if exc.context else ""
+    context = (exc.context or "").strip()
+    opened = exc.context_mark
+    if opened is not None and ("flow mapping" in context or "flow sequence" in context):
+        # The unclosed bracket is where the mistake is; PyYAML reports where it gave up.
+        bracket = "{" if "mapping" in context else "["
+        closer = "}" if bracket == "{" else "]"
+        o_line, o_col = opened.line + 1, opened.column + 1
+        return Diagnostic(
+            source.file, o_line, o_col, "ML100",
+            f"YAML syntax error: this '{bracket}' is not closed ({problem} at line {line}, "
+            f"column {col})",
+            hint=f"close it with '{closer}', and quote text that contains ',' or ':'",
+            source_line=source.line_text(o_line),
+        )
+    hint = None
+    if "mapping values are not allowed" in problem:
+        hint = "quote text that contains ': ', or check the indentation of this line"
+    suffix = f" ({context})" if context else ""
     return Diagnostic(
-        source.file, line, col, "ML100", f"YAML syntax error: {problem}{context}",
-        source_line=source.line_text(line),
+        source.file, line, col, "ML100", f"YAML syntax error: {problem}{suffix}",
+        hint=hint, source_line=source.line_text(line),
     )
 
 
@@ -257,25 +276,30 @@ class _Builder:
             raise _Stop
 
     def run(self, text: str) -> None:
+        handlers = {
+            yaml.ScalarEvent: self.scalar,
+            yaml.MappingStartEvent: self.start,
+            yaml.SequenceStartEvent: self.start,
+            yaml.MappingEndEvent: self.end,
+            yaml.SequenceEndEvent: self.end,
+            yaml.AliasEvent: self.alias,
+            yaml.DocumentStartEvent: self.document,
+        }
         for event in yaml.parse(text, Loader=_Parser):
-            if isinstance(event, yaml.DocumentStartEvent):
-                self.documents += 1
-                if self.documents > 1:
-                    self.fail(event.start_mark, "ML110", "the file holds more than one YAML "
-                              "document", hint="a mission file is a single document; remove "
-                              "the '---' separator", stop=True)
-                self.anchors.clear()
-            elif isinstance(event, yaml.ScalarEvent):
-                self.scalar(event)
-            elif isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
-                self.start(event)
-            elif isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
-                self.end()
-            elif isinstance(event, yaml.AliasEvent):
-                self.alias(event)
+            handler = handlers.get(type(event))
+            if handler is not None:
+                handler(event)
         if self.documents == 1 and self.data is None and not self.problems:
             # An empty document ("" or only comments) parses as a null scalar.
             self.documents = 0
+
+    def document(self, event: yaml.DocumentStartEvent) -> None:
+        self.documents += 1
+        if self.documents > 1:
+            self.fail(event.start_mark, "ML110", "the file holds more than one YAML document",
+                      hint="a mission file is a single document; remove the '---' separator",
+                      stop=True)
+        self.anchors.clear()
 
     # --- placing a finished value into the current container ---
     def _child_path(self) -> JsonPath:
@@ -355,22 +379,45 @@ class _Builder:
         self.count(1, event.start_mark)
         self.stack.append(_Frame(container, path, event.anchor))
 
-    def end(self) -> None:
+    def end(self, event: object = None) -> None:
         frame = self.stack.pop()
         mark = self.source.values[frame.path]
         fake = yaml.Mark("", 0, mark.line - 1, mark.column - 1, None, None)
         self.place(frame.container, fake, frame.size, frame.anchor)
 
     def scalar(self, event: yaml.ScalarEvent) -> None:
-        self.check_tag(event)
-        top = self.stack[-1] if self.stack else None
-        is_key = top is not None and isinstance(top.container, dict) and top.key is _NO_KEY
-        path = (*top.path, event.value) if is_key and top is not None else self._child_path()
-        value = self.resolve(event, path)
-        if not is_key:
-            self.source.values[path] = Mark(event.start_mark.line + 1, event.start_mark.column + 1)
-        self.count(1, event.start_mark)
-        self.place(value, event.start_mark, 1, event.anchor)
+        # The hot path of loading: one call per scalar, little else.
+        if event.tag is not None:
+            self.check_tag(event)
+        stack = self.stack
+        mark = event.start_mark
+        self.expanded += 1
+        if self.expanded > MAX_EXPANDED_NODES:
+            self.count(0, mark)
+        if not stack:
+            value = self.resolve(event, ())
+            self.source.values[()] = Mark(mark.line + 1, mark.column + 1)
+            self.place(value, mark, 1, event.anchor)
+            return
+        top = stack[-1]
+        container = top.container
+        top.size += 1
+        if type(container) is list:
+            path = (*top.path, len(container))
+            value = self.resolve(event, path)
+            self.source.values[path] = Mark(mark.line + 1, mark.column + 1)
+            container.append(value)
+        elif top.key is _NO_KEY:
+            value = self.resolve(event, (*top.path, event.value))
+            self.set_key(top, value, mark)
+        else:
+            path = (*top.path, top.key)
+            value = self.resolve(event, path)
+            self.source.values[path] = Mark(mark.line + 1, mark.column + 1)
+            container[top.key] = value  # type: ignore[index]
+            top.key = _NO_KEY
+        if event.anchor is not None:
+            self.anchors[event.anchor] = (value, 1)
 
     def alias(self, event: yaml.AliasEvent) -> None:
         if event.anchor not in self.anchors:
@@ -386,22 +433,15 @@ class _Builder:
 
     def resolve(self, event: yaml.ScalarEvent, path: JsonPath) -> object:
         text = event.value
-        plain = event.style in (None, "") and event.implicit[0]
         tag = event.tag
-        if tag == "tag:yaml.org,2002:str" or not plain and tag in (None, "!"):
+        if tag == "tag:yaml.org,2002:str" or event.style not in (None, "") and tag in (None, "!"):
             return text
-        if plain or tag in _CORE_TAGS:
-            if text in _NULL:
-                return None
-            if text == "true":
-                return True
-            if text == "false":
-                return False
-            if text.lower() in _YAML11_BOOLS:
-                self.fail(event.start_mark, "ML103", f"'{text}' is not a boolean here",
-                          hint="only true and false are booleans; quote the value "
-                          f"('\"{text}\"') if you mean the text", path=path)
-                return text
+        if not (event.implicit[0] or tag in _CORE_TAGS):
+            return text
+        if text in _WORDS:
+            return _WORDS[text]
+        first = text[:1]
+        if first.isdigit() or first in "+-.":
             if _INT.match(text):
                 return int(text)
             if _HEX.match(text):
@@ -414,6 +454,18 @@ class _Builder:
                 self.fail(event.start_mark, "ML111", f"'{text}' is not a finite number",
                           hint="NaN and infinity are not allowed in mission files", path=path)
                 return 0.0
+            return text
+        if len(text) <= 5 and text.lower() in _YAML11_BOOLS:
+            top = self.stack[-1] if self.stack else None
+            if top is not None and type(top.container) is dict and top.key is _NO_KEY:
+                self.fail(event.start_mark, "ML103", f"key '{text}' would be read as a boolean "
+                          "by YAML 1.1 tools", hint=f"quote it (\"{text}\":) if you mean the "
+                          "word", path=path)
+            else:
+                self.fail(event.start_mark, "ML103", f"'{text}' is not a boolean in "
+                          "missionlang", hint="write true or false; quote it "
+                          f"(\"{text}\") if you mean the word", path=path)
+            return text
         return text
 
 

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 from collections.abc import Iterable, Mapping
 from functools import cache
 from importlib import resources
 from typing import Any
 
-from missionlang.diagnostics import Diagnostic, suggestion_hint
+from missionlang.diagnostics import Diagnostic, did_you_mean, suggestion_hint
 from missionlang.loader import SourceMap
 
 SCHEMA_FILE = "mission.schema.json"
@@ -85,9 +86,45 @@ _DEF_EXPECT = {
 
 _TRIGGERS = ("event", "outcome", "when", "after")
 
+# Keys users write from other state-machine tools, and the missionlang key they mean.
+SYNONYMS = {
+    "target": "to", "goto": "to", "next": "to", "dest": "to", "destination": "to",
+    "trigger": "event", "on_event": "event", "timeout": "after", "guard": "when",
+    "condition": "when", "cond": "when", "params": "with", "args": "with", "action": "do",
+    "actions": "do", "on_enter": "enter", "entry": "enter", "on_exit": "exit",
+    "children": "states", "substates": "states", "include": "use", "import": "use",
+    "terminal": "final", "start": "initial", "retries": "retry",
+}
+
+
+# jsonschema interprets the schema at a cost per value; fastjsonschema turns it into Python code
+# once (about 40 ms) and then checks ~8x faster. Large documents take the fast check first and
+# only fall back to jsonschema, for its detailed errors, when something is wrong.
+FAST_CHECK_MIN_VALUES = 3000
+
+
+@cache
+def _fast_check() -> Any:
+    import fastjsonschema
+
+    return fastjsonschema.compile(mission_schema())
+
+
+def is_valid_fast(data: object) -> bool:
+    """The fast check's verdict (tests hold it equal to jsonschema's)."""
+    import fastjsonschema
+
+    try:
+        _fast_check()(data)
+    except fastjsonschema.JsonSchemaException:
+        return False
+    return True
+
 
 def validate_data(data: object, source: SourceMap) -> list[Diagnostic]:
     """Every schema problem of ``data``, as diagnostics in document order."""
+    if len(source.values) >= FAST_CHECK_MIN_VALUES and is_valid_fast(data):
+        return []
     problems: list[Diagnostic] = []
     seen: set[tuple[tuple[object, ...], str]] = set()
     for error in _validator().iter_errors(data):
@@ -96,8 +133,46 @@ def validate_data(data: object, source: SourceMap) -> list[Diagnostic]:
             if key not in seen:
                 seen.add(key)
                 problems.append(d)
+    problems = _drop_knock_on(problems)
     problems.sort(key=lambda d: (d.line, d.column, d.message))
     return problems
+
+
+def _drop_knock_on(problems: list[Diagnostic]) -> list[Diagnostic]:
+    """A misspelt key (``stats:`` for ``states:``) also makes the real key "missing"; report
+    the misspelling only."""
+    misspelt: dict[tuple[object, ...], set[str]] = {}
+    for d in problems:
+        if d.code == "ML201" and d.path:
+            close = set(did_you_mean(str(d.path[-1]), _ALL_KEYS))
+            if str(d.path[-1]) in SYNONYMS:
+                close.add(SYNONYMS[str(d.path[-1])])
+            misspelt.setdefault(d.path[:-1], set()).update(close)
+    out = []
+    for d in problems:
+        if d.code == "ML202" and d.message.split("'")[1] in misspelt.get(d.path, set()):
+            continue
+        if d.code == "ML205" and "'with' but no" in d.message and \
+                misspelt.get(d.path[:-1], set()) & {"behavior", "use"}:
+            continue
+        out.append(d)
+    return out
+
+
+def _schema_keys() -> set[str]:
+    keys: set[str] = set()
+    stack: list[Any] = [mission_schema()]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, dict):
+            keys.update(node.get("properties", {}))
+            stack.extend(node.values())
+        elif isinstance(node, list):
+            stack.extend(node)
+    return keys
+
+
+_ALL_KEYS = sorted(_schema_keys())
 
 
 def _translate(error: Any, source: SourceMap) -> Iterable[Diagnostic]:
@@ -106,51 +181,56 @@ def _translate(error: Any, source: SourceMap) -> Iterable[Diagnostic]:
     instance = error.instance
     schema = error.schema
     def_name = _def_names().get(id(schema))
+    schema_path = tuple(error.absolute_schema_path)
 
     if validator == "additionalProperties" and isinstance(instance, dict):
         allowed = list(schema.get("properties", {}))
         extra = [k for k in instance if k not in schema.get("properties", {})]
         where = _where(path)
         for key in extra:
-            yield source.diagnostic(
-                (*path, key), "ML201", f"unknown key '{key}'{where}",
-                hint=suggestion_hint(key, allowed, "keys"), key=True,
-            )
+            hint = suggestion_hint(key, allowed, "keys")
+            if SYNONYMS.get(key) in allowed:
+                hint = f"missionlang writes this as '{SYNONYMS[key]}'. " + hint
+            yield source.diagnostic((*path, key), "ML201", f"unknown key '{key}'{where}",
+                                    hint=hint, key=True)
+        return
+    if "dependentSchemas" in schema_path or (
+        validator == "anyOf" and def_name in ("transition", "interrupt")
+    ):
+        kind = "interrupt" if path and len(path) >= 2 and path[-2] == "interrupts" else \
+            "transition"
+        yield _trigger_problem(kind, instance, path, source)
+        return
+    if path and _is_state_path(path) and isinstance(instance, dict) and "allOf" in schema_path \
+            and validator in ("not", "required", "anyOf"):
+        # The state's shape rules (one of behavior / states / use, composite needs initial...).
+        yield _state_shape_problem(error, instance, path, source)
         return
     if validator == "required":
         missing = [k for k in error.validator_value if k not in instance]
         for key in missing:
             yield source.diagnostic(path, "ML202", f"missing required key '{key}'{_where(path)}",
-                                    hint=_required_hint(key), key=bool(path))
+                                    hint=_required_hint(key, path), key=bool(path))
         return
-    if validator == "oneOf" and def_name in ("transition", "interrupt"):
-        yield _trigger_problem(def_name, instance, path, source)
+    if "propertyNames" in schema_path and isinstance(instance, str):
+        fixed = re.sub(r"[^A-Za-z0-9_]", "_", instance)
+        if fixed[:1].isdigit():
+            fixed = "_" + fixed
+        yield source.diagnostic(
+            (*path, instance), "ML203", f"'{instance}' is not a valid name{_where(path)}",
+            hint=f"names use letters, digits and underscores and do not start with a digit: "
+            f"write '{fixed}'", key=True,
+        )
         return
-    if validator == "not" and def_name == "state" or (
-        validator in ("not", "required") and path and _is_state_path(path)
-    ):
-        yield _state_shape_problem(error, instance, path, source)
+    if def_name == "action" and isinstance(instance, dict) and len(instance) > 1:
+        yield source.diagnostic(path, "ML203", "an action is a mapping with exactly one key "
+                                f"(the action's name), got {len(instance)} keys",
+                                hint="split it into several list items, one action each")
         return
-    if validator in ("anyOf", "oneOf") and def_name in _DEF_EXPECT:
+    if validator in ("anyOf", "oneOf", "pattern") and def_name in _DEF_EXPECT:
         yield source.diagnostic(
             path, "ML203", f"expected {_DEF_EXPECT[def_name]}, got {_type_name(instance)}",
         )
-        return
-    if validator == "pattern" and def_name in _DEF_EXPECT:
-        yield source.diagnostic(
-            path, "ML203", f"expected {_DEF_EXPECT[def_name]}, got {_type_name(instance)}",
-        )
-        return
-    if validator == "propertyNames":
-        # The offending key is the one that does not match; report it at the key.
-        for key in instance if isinstance(instance, dict) else ():
-            if not _is_identifier(key):
-                yield source.diagnostic(
-                    (*path, key), "ML203",
-                    f"'{key}' is not a valid name{_where(path)}",
-                    hint="names use letters, digits and underscores and do not start with "
-                    "a digit", key=True,
-                )
         return
     if validator == "type":
         expected = error.validator_value
@@ -158,7 +238,8 @@ def _translate(error: Any, source: SourceMap) -> Iterable[Diagnostic]:
             " or ".join(_TYPE_WORDS.get(t, t) for t in expected)
             if isinstance(expected, list) else _TYPE_WORDS.get(expected, expected)
         )
-        yield source.diagnostic(path, "ML203", f"expected {words}, got {_type_name(instance)}")
+        yield source.diagnostic(path, "ML203", f"expected {words}, got {_type_name(instance)}",
+                                hint=_type_hint(path, expected))
         return
     if validator == "const":
         yield source.diagnostic(
@@ -169,18 +250,31 @@ def _translate(error: Any, source: SourceMap) -> Iterable[Diagnostic]:
         )
         return
     if validator == "enum":
-        choices = ", ".join(json.dumps(c) for c in error.validator_value)
-        yield source.diagnostic(path, "ML203", f"expected one of {choices}, got "
-                                f"{_type_name(instance)}")
+        choices = " or ".join(json.dumps(c) for c in error.validator_value)
+        hint = None
+        if path and path[-1] == "final":
+            hint = "a final state ends in success or failure: write 'final: success' or " \
+                "'final: failure'"
+        yield source.diagnostic(path, "ML203", f"expected {choices}, got "
+                                f"{_type_name(instance)}", hint=hint)
         return
     if validator in ("minProperties", "minItems", "minLength"):
-        yield source.diagnostic(path, "ML203", f"must not be empty{_where(path[:-1])}")
-        return
-    if validator == "maxProperties":
-        yield source.diagnostic(path, "ML203", "an action is a mapping with exactly one key "
-                                "(the action's name)", hint="split it into several list items")
+        name = f"'{path[-1]}'" if path and isinstance(path[-1], str) else "this value"
+        hint = "add at least one state" if path and path[-1] == "states" else None
+        yield source.diagnostic(path, "ML203", f"{name} must not be empty", hint=hint)
         return
     yield source.diagnostic(path, "ML200", error.message)
+
+
+def _type_hint(path: tuple[object, ...], expected: object) -> str | None:
+    if not path and expected == "object":
+        return "a mission file is a mapping of keys such as missionlang, name, initial and " \
+            "states; remove the leading '- '"
+    if path == ("events",):
+        return "write events as a mapping of name: description"
+    if path and path[-1] == "states":
+        return "write states as a mapping of name: state"
+    return None
 
 
 def _is_identifier(key: object) -> bool:
@@ -203,7 +297,9 @@ def _where(path: tuple[object, ...]) -> str:
     return f" in '{path[-1]}'" if isinstance(path[-1], str) else ""
 
 
-def _required_hint(key: str) -> str | None:
+def _required_hint(key: str, path: tuple[object, ...] = ()) -> str | None:
+    if key == "states" and path:
+        return None
     return {
         "initial": "name the state the mission (or composite state) starts in",
         "states": "a mission needs a 'states' mapping",
@@ -219,20 +315,20 @@ def _required_hint(key: str) -> str | None:
 def _trigger_problem(kind: str, instance: object, path: tuple[object, ...],
                      source: SourceMap) -> Diagnostic:
     allowed = ("when", "event") if kind == "interrupt" else _TRIGGERS
-    present = [k for k in allowed if isinstance(instance, dict) and k in instance]
+    present = [k for k in instance if k in allowed] if isinstance(instance, dict) else []
     noun = "an interrupt" if kind == "interrupt" else "a transition"
     options = ", ".join(allowed)
     if not present:
         return source.diagnostic(path, "ML204", f"{noun} needs a trigger: one of {options}",
                                  hint="e.g. 'outcome: reached', 'event: pick', "
                                  "'after: 20 s' or 'when: battery.percent < 25'")
-    if kind == "transition" and "after" in present and "when" in present and len(present) == 2:
+    if "after" in present and "when" in present and len(present) == 2:
         return source.diagnostic(
             (*path, "when"), "ML204", "'when' cannot be combined with 'after'", key=True,
             hint="'when' is an extra condition on 'event' or 'outcome' only; for a guard "
             "that must hold for a while write 'when: EXPR for DURATION'",
         )
-    second = present[1]
+    second = next((k for k in present[1:] if k != "when"), present[1])
     return source.diagnostic(
         (*path, second), "ML204",
         f"{noun} has more than one trigger ({' and '.join(present)})", key=True,

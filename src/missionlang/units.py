@@ -17,6 +17,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import lru_cache
 from types import MappingProxyType
 
 __all__ = [
@@ -414,6 +415,7 @@ def _parse_product(text: str, start: int) -> tuple[Fraction, Dim]:
     return scale, dim
 
 
+@lru_cache(maxsize=1024)
 def _parse_unit_exact(text: str) -> tuple[Fraction, Dim]:
     if not isinstance(text, str):
         raise UnitError(f"a unit must be a string, got {type(text).__name__}")

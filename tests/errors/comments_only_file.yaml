@@ -1,0 +1,2 @@
+# a mission will go here
+# TODO

@@ -1,0 +1,5 @@
+name: no_version
+initial: finished
+states:
+  finished:
+    final: success

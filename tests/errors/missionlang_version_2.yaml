@@ -1,0 +1,6 @@
+missionlang: 2
+name: v2
+initial: finished
+states:
+  finished:
+    final: success

@@ -1,0 +1,4 @@
+missionlang: 1
+name: no_states
+initial: idle
+states: {}

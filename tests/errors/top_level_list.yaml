@@ -1,0 +1,4 @@
+- missionlang: 1
+- name: listed
+- initial: finished
+- states: {finished: {final: success}}

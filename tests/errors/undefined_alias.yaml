@@ -1,0 +1,10 @@
+missionlang: 1
+name: alias
+initial: idle
+states:
+  idle:
+    transitions:
+      - after: *timeout
+        to: finished
+  finished:
+    final: success

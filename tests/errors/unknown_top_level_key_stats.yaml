@@ -1,0 +1,6 @@
+missionlang: 1
+name: typo
+initial: finished
+stats:
+  finished:
+    final: success

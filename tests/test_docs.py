@@ -1,0 +1,33 @@
+"""Docs stay in step with the code: every diagnostic code has a section in docs/errors.md, and
+ARCHITECTURE.md lists every module."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _codes_in_source() -> set[str]:
+    codes: set[str] = set()
+    for path in (REPO / "src" / "missionlang").rglob("*.py"):
+        codes.update(re.findall(r"\"(ML[1-4]\d\d)\"", path.read_text(encoding="utf-8")))
+    return codes
+
+
+def test_every_code_is_documented() -> None:
+    text = (REPO / "docs" / "errors.md").read_text(encoding="utf-8")
+    documented = set(re.findall(r"^### (ML\d{3})\b", text, re.M))
+    codes = _codes_in_source()
+    assert codes, "no codes found: the pattern is out of date"
+    assert sorted(codes - documented) == []
+
+
+def test_architecture_lists_every_module() -> None:
+    text = (REPO / "ARCHITECTURE.md").read_text(encoding="utf-8")
+    modules = [p.relative_to(REPO) for p in (REPO / "src" / "missionlang").rglob("*.py")]
+    modules += [p.relative_to(REPO) for p in (REPO / "behaviors").glob("*.py")
+                if p.name != "__init__.py"]
+    missing = [str(m) for m in modules if f"`{m}`" not in text]
+    assert missing == []
