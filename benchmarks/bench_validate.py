@@ -65,11 +65,16 @@ def main() -> None:
         ours.append(_time_process(ours_cmd))
         peer.append(_time_process(peer_cmd))
 
+    from missionlang import guards, units
     from missionlang.compiler import compile_text
 
     text = chain_mission(500)
+    compile_text(text, name="warm_up.yaml")  # imports and the schema's one-off set-up
     compile_ms = []
     for _ in range(runs):
+        # Per-text caches are emptied: each run compiles as a fresh `validate` process would.
+        guards.parse_guard.cache_clear()
+        units._parse_unit_exact.cache_clear()
         start = time.perf_counter()
         result = compile_text(text, name="chain_500.yaml")
         compile_ms.append((time.perf_counter() - start) * 1e3)
@@ -79,6 +84,19 @@ def main() -> None:
     assert result.mission is not None
     n_states = len(result.mission.states)
 
+    # The first compile in a fresh process also pays for the schema's one-off set-up.
+    cold_code = (
+        "import sys, time; sys.path.insert(0, sys.argv[1])\n"
+        "from benchmarks.generate import chain_mission\n"
+        "from missionlang.compiler import compile_text\n"
+        "text = chain_mission(500); start = time.perf_counter()\n"
+        "ok = compile_text(text, name='chain_500.yaml').ok\n"
+        "print((time.perf_counter() - start) * 1e3 if ok else -1)\n"
+    )
+    cold_ms = [float(subprocess.run([sys.executable, "-c", cold_code, str(REPO)],
+                                    capture_output=True, text=True, check=True).stdout)
+               for _ in range(max(3, runs // 2))]
+
     figures = {
         "ours_s": statistics.median(ours),
         "ours_p90_s": _p90(ours),
@@ -87,6 +105,7 @@ def main() -> None:
         "ratio": statistics.median(ours) / statistics.median(peer),
         "compile_500_states_ms": statistics.median(compile_ms),
         "compile_500_states_p90_ms": _p90(compile_ms),
+        "compile_500_states_first_in_process_ms": statistics.median(cold_ms),
         "compiled_states": n_states,
         "runs": runs,
         "mission": os.path.relpath(args.mission, REPO),
@@ -103,6 +122,9 @@ def main() -> None:
         (f"compile generated mission ({n_states} states)",
          f"{figures['compile_500_states_ms']:.1f} ms",
          f"{figures['compile_500_states_p90_ms']:.1f} ms", "target <= 200 ms"),
+        ("  the same, first compile in a fresh process",
+         f"{figures['compile_500_states_first_in_process_ms']:.1f} ms", "",
+         "includes the schema's one-off set-up"),
     ]
     print(f"bench_validate: {runs} runs each, median and p90, {figures['mission']}")
     print(f"{'measure':<44} {'median':>10} {'p90':>10}  note")

@@ -25,9 +25,12 @@ def chain_mission(n_states: int) -> str:
         "    to: safe",
         "states:",
     ]
-    groups = max(1, n_states // 10)
+    # Groups of ten states (a composite, its children, its final state), the last group one
+    # child short to leave room for 'safe': n_states states in all for n_states >= 20.
+    groups = max(2, n_states // 10)
     count = 0
     for g in range(groups):
+        children = 8 if g + 1 < groups else max(1, 8 - (groups * 10 - n_states + 1))
         nxt = f"s{g + 1}" if g + 1 < groups else "safe"
         lines += [
             f"  s{g}:",
@@ -41,8 +44,8 @@ def chain_mission(n_states: int) -> str:
             "    states:",
         ]
         count += 1
-        for c in range(9):
-            last = c == 8
+        for c in range(children):
+            last = c == children - 1
             lines += [
                 f"      c{c}:",
                 "        behavior: wait",
@@ -62,4 +65,6 @@ def chain_mission(n_states: int) -> str:
             count += 1
         lines += ["      finished:", "        final: success"]
     lines += ["  safe:", "    final: failure"]
+    count += groups + 1  # the 'finished' state of each group, and 'safe'
+    assert count == n_states or n_states < 20, (count, n_states)
     return "\n".join(lines) + "\n"

@@ -430,3 +430,56 @@ def test_rate_and_world(tmp_path: Path, registry: Registry[type[Behavior]]) -> N
     m = ok(body + "world: w.yaml\n", registry, base=tmp_path)
     assert m.world == str((tmp_path / "w.yaml").resolve())
     assert problems(body + "world: nope.yaml\n", registry, base=tmp_path)[0][0] == "ML307"
+
+
+def test_binding_a_param_to_a_param_keeps_its_unit(tmp_path: Path,
+                                                   registry: Registry[type[Behavior]]) -> None:
+    write(tmp_path, "lib/grab.yaml", SUB)
+    main = HEADER + textwrap.dedent("""
+    params: {near: 20 cm, wait_time: 2 s}
+    initial: g
+    states:
+      g:
+        use: lib/grab.yaml
+        with: {standoff: $near}
+    """)
+    root = write(tmp_path, "main.yaml", main)
+    result = compile_file(root, registry=registry)
+    assert result.ok and result.mission is not None
+    assert result.mission.state("g.approach").params["distance"] == pytest.approx(0.2)
+    root.write_text(main.replace("$near", "$wait_time"))
+    result = compile_file(root, registry=registry)
+    assert [d.code for d in result.diagnostics] == ["ML306"]
+    assert "'$wait_time' is a duration (s)" in result.diagnostics[0].message
+
+
+def test_long_form_unit_scales_bare_numbers(registry: Registry[type[Behavior]]) -> None:
+    body = """
+    params:
+      gap: {default: 5, unit: cm, min: 1, max: 20}
+    initial: a
+    states:
+      a:
+        behavior: servo
+        with: {target: package, distance: $gap}
+    """
+    m = ok(body, registry)
+    assert m.params["gap"].value == pytest.approx(0.05) and m.params["gap"].unit == "m"
+    assert ok(body, registry, overrides={"gap": "12"}).params["gap"].value == pytest.approx(0.12)
+    assert problems(body, registry, overrides={"gap": "25"})[0][0] == "ML305"
+    assert problems(body.replace("max: 20", "max: $gap"), registry)[0][0] == "ML305"
+
+
+def test_empty_override_is_named(registry: Registry[type[Behavior]]) -> None:
+    found = problems(PICK, registry, overrides={"standoff": ""})
+    assert found == [("ML305", "--set standoff=: no value given")]
+
+
+def test_final_state_runs_nothing(registry: Registry[type[Behavior]]) -> None:
+    body = "initial: a\nstates:\n  a:\n    final: success\n    behavior: idle\n"
+    assert problems(body, registry) == [("ML205", "final state 'a' cannot have 'behavior'")]
+
+
+def test_a_null_state_gives_one_clear_problem(registry: Registry[type[Behavior]]) -> None:
+    body = "initial: a\nstates:\n  a:\n  b: {final: success}\n"
+    assert [c for c, _ in problems(body, registry)] == ["ML203"]

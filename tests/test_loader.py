@@ -119,3 +119,11 @@ def test_bom_is_accepted() -> None:
 
 def test_integer_keys_become_text() -> None:
     assert load_text("{15: [28], 25: [1]}").data == {"15": [28], "25": [1]}
+
+
+def test_overflowing_numbers_are_not_finite() -> None:
+    assert codes("a: 1e400\n") == ["ML111"]
+
+
+def test_merge_keys_are_refused() -> None:
+    assert codes("base: &b {x: 1}\nother:\n  <<: *b\n  y: 2\n") == ["ML113"]

@@ -64,6 +64,7 @@ class ParamValue:
     origin: ir.Origin = ir.Origin("", 0, 0)
     minimum: float | None = None  # declared bounds (long form), SI
     maximum: float | None = None
+    scale: float = 1.0  # long form with 'unit': a bare number is in that unit (5 with cm: 0.05)
 
     def for_guard(self) -> Any:
         if isinstance(self.value, bool):
@@ -319,15 +320,44 @@ class _Compiler:
                 continue
             declared = out[name]
             before = len(self.problems.items)
-            raw = self.substitute(at_unit, raw, at_path)
-            bound = None if raw is _Missing else self.coerce_to(at_unit, declared, raw, at_path)
+            if isinstance(raw, str) and (m := _REF.match(raw)):
+                # A param of the including file: its dimension must fit, like a literal's.
+                source = self.lookup_param(at_unit, m.group(1), at_path)
+                bound = None if source is None else self.bind_param(at_unit, declared, source,
+                                                                    at_path)
+            else:
+                raw = self.substitute(at_unit, raw, at_path)
+                bound = None if raw is _Missing else self.coerce_to(at_unit, declared, raw,
+                                                                    at_path)
             for i in range(before, len(self.problems.items)):
                 d = self.problems.items[i]
-                self.problems.items[i] = dataclasses.replace(
-                    d, message=f"param '{name}' of sub-mission {unit.display}: {d.message}")
+                if not d.message.startswith(f"param '{name}'"):
+                    d = dataclasses.replace(d, message=f"param '{name}' of sub-mission "
+                                            f"{unit.display}: {d.message}")
+                self.problems.items[i] = d
             if bound is not None:
                 out[name] = bound
         return out
+
+    def bind_param(self, unit: _Unit, declared: ParamValue, source: ParamValue,
+                   path: JsonPath) -> ParamValue | None:
+        """Bind a sub-mission param to a param of the including file."""
+        fits = (
+            declared.dim is None and source.dim is None
+            and (declared.value is None or type(source.value) is type(declared.value))
+            or declared.dim is not None and source.dim is not None
+            and (declared.flexible or source.flexible or declared.dim == source.dim)
+        )
+        if not fits:
+            self.problems.add(unit, path, "ML306", f"param '{declared.name}' is "
+                              f"{_what(declared)}, but '${source.name}' is {_what(source)}")
+            return None
+        value = dataclasses.replace(
+            source, name=declared.name, description=declared.description,
+            minimum=declared.minimum, maximum=declared.maximum, scale=declared.scale,
+            dim=source.dim if declared.flexible or source.dim is None else declared.dim,
+            flexible=declared.flexible and source.flexible)
+        return value if self.check_bounds(unit, value, path) else None
 
     def param_value(self, unit: _Unit, name: str, raw: Any, path: JsonPath,
                     origin: ir.Origin, description: str = "") -> ParamValue | None:
@@ -359,7 +389,7 @@ class _Compiler:
             return None
         if "unit" in decl:
             try:
-                _, dim = _parse_unit(decl["unit"])
+                scale, dim = _parse_unit(decl["unit"])
             except UnitError as exc:
                 self.problems.add(unit, (*path, "unit"), "ML306", exc.message, hint=exc.hint)
                 return None
@@ -368,12 +398,21 @@ class _Compiler:
                                   f"param '{name}' is declared in {decl['unit']} but its "
                                   f"default is {_what(value)}")
                 return None
-            value = ParamValue(name, float(value.value), dim, False, description, origin=origin)
+            si = float(value.value) * scale if value.flexible else float(value.value)
+            value = ParamValue(name, si, dim, False, description, origin=origin, scale=scale)
         bounds: dict[str, float | None] = {}
         for key in ("min", "max"):
-            if key in decl:
-                expected = value.dim if value.dim is not None else DIMENSIONLESS
-                bounds[key] = self.quantity(unit, decl[key], expected, (*path, key))
+            if key not in decl:
+                continue
+            bound = decl[key]
+            if isinstance(bound, str) and _REF.match(bound):
+                self.problems.add(unit, (*path, key), "ML305", "a param cannot refer to another "
+                                  "param", hint="write the value itself")
+                continue
+            expected = value.dim if value.dim is not None else DIMENSIONLESS
+            if isinstance(bound, (int, float)) and not isinstance(bound, bool):
+                bound = float(bound) * value.scale
+            bounds[key] = self.quantity(unit, bound, expected, (*path, key))
         value = dataclasses.replace(value, minimum=bounds.get("min"), maximum=bounds.get("max"))
         self.check_bounds(unit, value, (*path, "default"))
         return value
@@ -417,11 +456,13 @@ class _Compiler:
                                       f"number, got {_type_words(raw)}")
                     return None
             else:
+                if isinstance(raw, (int, float)):
+                    raw = float(raw) * declared.scale
                 si = self.quantity(unit, raw, expected, path)
                 if si is None:
                     return None
                 value = ParamValue(declared.name, si, expected, False, declared.description,
-                                   overridden, origin)
+                                   overridden, origin, scale=declared.scale)
             value = dataclasses.replace(value, minimum=declared.minimum, maximum=declared.maximum)
             if not self.check_bounds(unit, value, path):
                 return None
@@ -445,6 +486,11 @@ class _Compiler:
                 self.problems.items.append(Diagnostic(
                     "--set", 0, 0, "ML305", f"--set {name}={text}: the mission has no param "
                     f"'{name}'", hint=suggestion_hint(name, unit.params, "params")))
+                continue
+            if not text.strip():
+                self.problems.items.append(Diagnostic(
+                    "--set", 0, 0, "ML305", f"--set {name}=: no value given",
+                    hint=f"write --set {name}=VALUE"))
                 continue
             parsed = load_text(text, "--set")
             if not parsed.ok:

@@ -91,7 +91,7 @@ def suggestion_hint(name: str, choices: Iterable[str], noun: str, limit: int = 1
     if close:
         parts.append("did you mean " + " or ".join(f"'{c}'" for c in close) + "?")
     elif not allowed:
-        return f"no {noun} are defined"
+        return f"no {noun} are defined."
     shown = ", ".join(allowed[:limit]) + (", ..." if len(allowed) > limit else "")
     parts.append(f"known {noun}: {shown}.")
     return " ".join(parts)

@@ -9,6 +9,7 @@ Imports only the diagnostics module; must not import schema, compiler or anythin
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -329,6 +330,10 @@ class _Builder:
         top.key = _NO_KEY
 
     def set_key(self, top: _Frame, value: object, mark: yaml.Mark) -> None:
+        if value == "<<":
+            self.fail(mark, "ML113", "merge keys ('<<') are not supported",
+                      hint="write the keys out, or share values with params and sub-missions",
+                      path=top.path)
         if isinstance(value, (dict, list)):
             self.fail(mark, "ML100", "a mapping key must be a plain value, not a "
                       "mapping or a list", path=top.path, stop=True)
@@ -449,7 +454,13 @@ class _Builder:
             if _OCT.match(text):
                 return int(text[2:], 8)
             if _FLOAT.match(text):
-                return float(text)
+                number = float(text)
+                if math.isinf(number):
+                    self.fail(event.start_mark, "ML111", f"'{text}' is too large to be a finite "
+                              "number", hint="NaN and infinity are not allowed in mission files",
+                              path=path)
+                    return 0.0
+                return number
             if _NONFINITE.match(text):
                 self.fail(event.start_mark, "ML111", f"'{text}' is not a finite number",
                           hint="NaN and infinity are not allowed in mission files", path=path)

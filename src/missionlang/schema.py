@@ -75,6 +75,7 @@ _TYPE_WORDS = {
 
 _DEF_EXPECT = {
     "identifier": "a name (letters, digits, underscores; not starting with a digit)",
+    "param_name": "a param name (letters, digits, underscores; starting with a letter)",
     "state_ref": "a state name (or a dotted path outer.inner)",
     "quantity": "a number or a quantity with a unit, such as '500 ms' or '5 cm'",
     "duration": "a non-negative duration, such as 20 (seconds), '500 ms' or '$timeout'",
@@ -214,12 +215,15 @@ def _translate(error: Any, source: SourceMap) -> Iterable[Diagnostic]:
         return
     if "propertyNames" in schema_path and isinstance(instance, str):
         fixed = re.sub(r"[^A-Za-z0-9_]", "_", instance)
-        if fixed[:1].isdigit():
+        if path == ("params",):
+            fixed = fixed.lstrip("_0123456789") or "p"
+        elif fixed[:1].isdigit():
             fixed = "_" + fixed
         yield source.diagnostic(
             (*path, instance), "ML203", f"'{instance}' is not a valid name{_where(path)}",
-            hint=f"names use letters, digits and underscores and do not start with a digit: "
-            f"write '{fixed}'", key=True,
+            hint=("param names use letters, digits and underscores and start with a letter"
+                  if path == ("params",) else "names use letters, digits and underscores and "
+                  "do not start with a digit") + f": write '{fixed}'", key=True,
         )
         return
     if def_name == "action" and isinstance(instance, dict) and len(instance) > 1:
@@ -319,9 +323,11 @@ def _trigger_problem(kind: str, instance: object, path: tuple[object, ...],
     noun = "an interrupt" if kind == "interrupt" else "a transition"
     options = ", ".join(allowed)
     if not present:
+        example = ("e.g. 'when: battery.percent < 25' or 'event: land'" if kind == "interrupt"
+                   else "e.g. 'outcome: reached', 'event: pick', 'after: 20 s' or "
+                   "'when: battery.percent < 25'")
         return source.diagnostic(path, "ML204", f"{noun} needs a trigger: one of {options}",
-                                 hint="e.g. 'outcome: reached', 'event: pick', "
-                                 "'after: 20 s' or 'when: battery.percent < 25'")
+                                 hint=example)
     if "after" in present and "when" in present and len(present) == 2:
         return source.diagnostic(
             (*path, "when"), "ML204", "'when' cannot be combined with 'after'", key=True,
@@ -332,8 +338,9 @@ def _trigger_problem(kind: str, instance: object, path: tuple[object, ...],
     return source.diagnostic(
         (*path, second), "ML204",
         f"{noun} has more than one trigger ({' and '.join(present)})", key=True,
-        hint="use exactly one of event, outcome, when, after (when may also guard an "
-        "event or an outcome); split it into two transitions",
+        hint="an interrupt fires on 'when' or on 'event', not both; split it into two "
+        "interrupts" if kind == "interrupt" else "use exactly one of event, outcome, when, "
+        "after (when may also guard an event or an outcome); split it into two transitions",
     )
 
 
@@ -341,12 +348,12 @@ def _state_shape_problem(error: Any, instance: object, path: tuple[object, ...],
                          source: SourceMap) -> Diagnostic:
     keys = set(instance) if isinstance(instance, dict) else set()
     name = path[-1] if path else "?"
-    if "final" in keys and keys & {"transitions", "states", "use"}:
-        bad = next(k for k in ("transitions", "states", "use") if k in keys)
+    if "final" in keys and keys & {"transitions", "states", "use", "behavior"}:
+        bad = next(k for k in ("transitions", "states", "use", "behavior") if k in keys)
         return source.diagnostic((*path, bad), "ML205",
                                  f"final state '{name}' cannot have '{bad}'", key=True,
-                                 hint="a final state ends the mission or its composite; "
-                                 "remove 'final' or the transitions")
+                                 hint="a final state ends the mission or its composite and runs "
+                                 f"nothing; remove 'final' or '{bad}'")
     if "states" in keys and "initial" not in keys:
         return source.diagnostic((*path, "states"), "ML206",
                                  f"composite state '{name}' has no 'initial' state", key=True,
