@@ -127,3 +127,14 @@ def test_overflowing_numbers_are_not_finite() -> None:
 
 def test_merge_keys_are_refused() -> None:
     assert codes("base: &b {x: 1}\nother:\n  <<: *b\n  y: 2\n") == ["ML113"]
+
+
+def test_deep_flow_nesting_is_caught_before_libyaml() -> None:
+    # Same answer whatever libyaml's own limits are: the first bracket past the bound.
+    r = load_text("a: " + "{b: " * 100 + "1" + "}" * 100 + "\n")
+    assert [(d.code, d.line, d.column) for d in r.diagnostics] == [("ML107", 1, 4 + 4 * 64)]
+
+
+def test_brackets_in_quotes_and_comments_do_not_count() -> None:
+    text = "a: '" + "[" * 100 + "'\n# " + "{" * 100 + "\nb: \"" + "[" * 100 + "\"\n"
+    assert load_text(text).ok

@@ -178,6 +178,13 @@ def load_text(text: str, name: str = "<string>") -> Loaded:
         return Loaded(None, source, [Diagnostic(name, 0, 0, "ML106", "the text is larger than "
                                                 f"{MAX_FILE_BYTES // (1024 * 1024)} MiB")])
     builder = _Builder(source)
+    deep = _flow_too_deep(text)
+    if deep is not None:
+        line, col = deep
+        return Loaded(None, source, [Diagnostic(
+            name, line, col, "ML107", f"nesting deeper than {MAX_DEPTH} levels",
+            hint="mission files are shallow; split deep structures into states",
+            source_line=source.line_text(line))])
     try:
         builder.run(text)
     except _Stop:
@@ -196,11 +203,54 @@ def load_text(text: str, name: str = "<string>") -> Loaded:
     return Loaded(builder.data if not builder.problems else None, source, builder.problems)
 
 
+def _flow_too_deep(text: str) -> tuple[int, int] | None:
+    """Where ``[``/``{`` nesting first passes MAX_DEPTH, or None.
+
+    libyaml scans flow collections far ahead of the events it hands out (a '[' might start a
+    key), so a deep flow file would otherwise stop inside libyaml, at a place and with a message
+    that depend on its version. Brackets in quotes and comments are skipped; the scan only runs
+    when the text holds that many opening brackets at all.
+    """
+    if text.count("[") + text.count("{") <= MAX_DEPTH:
+        return None
+    depth = 0
+    quote = ""
+    line, col = 1, 0
+    prev = "\n"
+    comment = False
+    for ch in text:
+        col += 1
+        if ch == "\n":
+            line, col, comment, prev = line + 1, 0, False, ch
+            continue
+        if comment:
+            continue
+        if quote:
+            if ch == quote:
+                quote = ""
+        elif ch == "#" and prev in " \t\n":
+            comment = True
+        elif ch in "'\"" and prev in " \t\n[{,:":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+            if depth > MAX_DEPTH:
+                return line, col
+        elif ch in "]}":
+            depth = max(0, depth - 1)
+        prev = ch
+    return None
+
+
 def _yaml_error(exc: yaml.MarkedYAMLError, source: SourceMap) -> Diagnostic:
     mark = exc.problem_mark or exc.context_mark
     line = mark.line + 1 if mark else 0
     col = mark.column + 1 if mark else 0
     problem = (exc.problem or "syntax error").strip()
+    if "maximum nesting depth" in problem:
+        return Diagnostic(source.file, line, col, "ML107", f"nesting deeper than {MAX_DEPTH} "
+                          "levels", hint="mission files are shallow; split deep structures "
+                          "into states", source_line=source.line_text(line))
     text = source.line_text(line) or ""
     indent = text[: len(text) - len(text.lstrip(" \t"))]
     if "\t" in indent or "'\\t'" in problem:
