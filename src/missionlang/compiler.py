@@ -846,7 +846,8 @@ class _Compiler:
                         f"param '{key}' of behavior '{cls.name}': {d.message}", d.path,
                         d.hint, d.severity, d.source_line)
                 return _Missing
-            number = next((b for b in prop.get("anyOf", ()) if b.get("type") == "number"), {})
+            number: Mapping[str, Any] = next(
+                (b for b in prop.get("anyOf", ()) if b.get("type") == "number"), {})
             for bound, op, word in (("minimum", float.__lt__, "at least"),
                                     ("exclusiveMinimum", float.__le__, "more than"),
                                     ("maximum", float.__gt__, "at most"),
@@ -988,8 +989,8 @@ class _Compiler:
 
         checked, errors = check_guard(parsed, signals=self.catalogue, params=params,
                                       resolve_state=resolve_state)
-        for exc in errors:
-            self.guard_problem(unit, path, exc, column)
+        for err in errors:
+            self.guard_problem(unit, path, err, column)
         if errors or checked is None:
             return None
         self.signals_used.update(checked.signals_used)
@@ -1018,7 +1019,7 @@ class _Compiler:
                    ) -> tuple[ir.Action, ...]:
         if unit.is_broken(path):
             return ()
-        return self.action_list(unit, data.get(path[-1]), path)
+        return self.action_list(unit, data.get(str(path[-1])), path)
 
     def action_list(self, unit: _Unit, items: Sequence[Any] | None, path: JsonPath
                     ) -> tuple[ir.Action, ...]:

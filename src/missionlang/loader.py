@@ -14,7 +14,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import yaml
 
@@ -289,9 +289,9 @@ class _Frame:
     __slots__ = ("container", "path", "key", "key_mark", "anchor", "size", "seen")
 
     def __init__(self, container: dict | list, path: JsonPath, anchor: str | None):
-        self.container = container
+        self.container: Any = container
         self.path = path
-        self.key: object = _NO_KEY
+        self.key: Any = _NO_KEY
         self.key_mark: Mark | None = None
         self.anchor = anchor
         self.size = 1
@@ -313,7 +313,7 @@ class _Builder:
         self.anchors: dict[str, tuple[object, int]] = {}
         self.expanded = 0
 
-    def fail(self, mark: yaml.Mark | Mark | None, code: str, message: str,
+    def fail(self, mark: Any, code: str, message: str,
              hint: str | None = None, path: JsonPath = (), stop: bool = False) -> None:
         if isinstance(mark, Mark):
             line, col = mark.line, mark.column
@@ -327,7 +327,7 @@ class _Builder:
             raise _Stop
 
     def run(self, text: str) -> None:
-        handlers = {
+        handlers: dict[type, Any] = {
             yaml.ScalarEvent: self.scalar,
             yaml.MappingStartEvent: self.start,
             yaml.SequenceStartEvent: self.start,
@@ -344,7 +344,7 @@ class _Builder:
             # An empty document ("" or only comments) parses as a null scalar.
             self.documents = 0
 
-    def document(self, event: yaml.DocumentStartEvent) -> None:
+    def document(self, event: Any) -> None:
         self.documents += 1
         if self.documents > 1:
             self.fail(event.start_mark, "ML110", "the file holds more than one YAML document",
@@ -361,7 +361,7 @@ class _Builder:
             return (*top.path, len(top.container))
         return (*top.path, str(top.key))
 
-    def place(self, value: object, mark: yaml.Mark, size: int, anchor: str | None,
+    def place(self, value: object, mark: Any, size: int, anchor: str | None,
               is_key_candidate: bool = False) -> None:
         if anchor is not None:
             self.anchors[anchor] = (value, size)
@@ -379,7 +379,7 @@ class _Builder:
         top.container[top.key] = value  # type: ignore[index]
         top.key = _NO_KEY
 
-    def set_key(self, top: _Frame, value: object, mark: yaml.Mark) -> None:
+    def set_key(self, top: _Frame, value: object, mark: Any) -> None:
         if value == "<<":
             self.fail(mark, "ML113", "merge keys ('<<') are not supported",
                       hint="write the keys out, or share values with params and sub-missions",
@@ -400,17 +400,18 @@ class _Builder:
         top.seen[key] = m
         top.key = key
         top.key_mark = m
-        self.source.keys[(*top.path, key)] = m
+        key_path = (*top.path, key)
+        self.source.keys[key_path] = m
 
     # --- events ---
-    def check_tag(self, event: yaml.NodeEvent) -> None:
+    def check_tag(self, event: Any) -> None:
         tag = getattr(event, "tag", None)
         if tag and tag not in ("!", "?") and tag not in _CORE_TAGS:
             shown = tag.replace("tag:yaml.org,2002:", "!!")
             self.fail(event.start_mark, "ML104", f"tag '{shown}' is not allowed",
                       hint="mission files are plain data: remove the tag", path=self._child_path())
 
-    def count(self, n: int, mark: yaml.Mark) -> None:
+    def count(self, n: int, mark: Any) -> None:
         self.expanded += n
         if self.expanded > MAX_EXPANDED_NODES:
             self.fail(mark, "ML105", f"the document expands to more than {MAX_EXPANDED_NODES} "
@@ -418,7 +419,7 @@ class _Builder:
                       hint="aliases may not multiply the document (a 'billion laughs' file); "
                       "write the values out or use params", stop=True)
 
-    def start(self, event: yaml.CollectionStartEvent) -> None:
+    def start(self, event: Any) -> None:
         self.check_tag(event)
         if len(self.stack) >= MAX_DEPTH:
             self.fail(event.start_mark, "ML107", f"nesting deeper than {MAX_DEPTH} levels",
@@ -437,10 +438,10 @@ class _Builder:
     def end(self, event: object = None) -> None:
         frame = self.stack.pop()
         mark = self.source.values[frame.path]
-        fake = yaml.Mark("", 0, mark.line - 1, mark.column - 1, None, None)
+        fake = yaml.Mark("", 0, mark.line - 1, mark.column - 1, None, None)  # type: ignore[arg-type]
         self.place(frame.container, fake, frame.size, frame.anchor)
 
-    def scalar(self, event: yaml.ScalarEvent) -> None:
+    def scalar(self, event: Any) -> None:
         # The hot path of loading: one call per scalar, little else.
         if event.tag is not None:
             self.check_tag(event)
@@ -469,12 +470,12 @@ class _Builder:
             path = (*top.path, top.key)
             value = self.resolve(event, path)
             self.source.values[path] = Mark(mark.line + 1, mark.column + 1)
-            container[top.key] = value  # type: ignore[index]
+            container[top.key] = value
             top.key = _NO_KEY
         if event.anchor is not None:
             self.anchors[event.anchor] = (value, 1)
 
-    def alias(self, event: yaml.AliasEvent) -> None:
+    def alias(self, event: Any) -> None:
         if event.anchor not in self.anchors:
             self.fail(event.start_mark, "ML100", f"alias '*{event.anchor}' refers to no anchor",
                       stop=True)
@@ -486,7 +487,7 @@ class _Builder:
             self.source.values[path] = Mark(event.start_mark.line + 1, event.start_mark.column + 1)
         self.place(value, event.start_mark, size, None)
 
-    def resolve(self, event: yaml.ScalarEvent, path: JsonPath) -> object:
+    def resolve(self, event: Any, path: JsonPath) -> object:
         text = event.value
         tag = event.tag
         if tag == "tag:yaml.org,2002:str" or event.style not in (None, "") and tag in (None, "!"):

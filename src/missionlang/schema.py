@@ -26,7 +26,8 @@ SCHEMA_COMMENT_PREFIX = "# yaml-language-server: $schema="
 @cache
 def mission_schema() -> dict[str, Any]:
     """The mission schema as shipped (a fresh deep copy is cheap enough where one is needed)."""
-    text = resources.files("missionlang").joinpath("schemas", SCHEMA_FILE).read_text("utf-8")
+    text = resources.files("missionlang").joinpath("schemas").joinpath(SCHEMA_FILE).read_text(
+        "utf-8")
     return json.loads(text)
 
 
@@ -127,7 +128,7 @@ def validate_data(data: object, source: SourceMap) -> list[Diagnostic]:
     if len(source.values) >= FAST_CHECK_MIN_VALUES and is_valid_fast(data):
         return []
     problems: list[Diagnostic] = []
-    seen: set[tuple[tuple[object, ...], str]] = set()
+    seen: set[tuple[tuple[Any, ...], str]] = set()
     for error in _validator().iter_errors(data):
         for d in _translate(error, source):
             key = (d.path, d.message)
@@ -142,7 +143,7 @@ def validate_data(data: object, source: SourceMap) -> list[Diagnostic]:
 def _drop_knock_on(problems: list[Diagnostic]) -> list[Diagnostic]:
     """A misspelt key (``stats:`` for ``states:``) also makes the real key "missing"; report
     the misspelling only."""
-    misspelt: dict[tuple[object, ...], set[str]] = {}
+    misspelt: dict[tuple[Any, ...], set[str]] = {}
     for d in problems:
         if d.code == "ML201" and d.path:
             close = set(did_you_mean(str(d.path[-1]), _ALL_KEYS))
@@ -189,9 +190,9 @@ def _translate(error: Any, source: SourceMap) -> Iterable[Diagnostic]:
         extra = [k for k in instance if k not in schema.get("properties", {})]
         where = _where(path)
         for key in extra:
-            hint = suggestion_hint(key, allowed, "keys")
+            hint: str | None = suggestion_hint(key, allowed, "keys")
             if SYNONYMS.get(key) in allowed:
-                hint = f"missionlang writes this as '{SYNONYMS[key]}'. " + hint
+                hint = f"missionlang writes this as '{SYNONYMS[key]}'. " + str(hint)
             yield source.diagnostic((*path, key), "ML201", f"unknown key '{key}'{where}",
                                     hint=hint, key=True)
         return
@@ -239,7 +240,7 @@ def _translate(error: Any, source: SourceMap) -> Iterable[Diagnostic]:
     if validator == "type":
         expected = error.validator_value
         words = (
-            " or ".join(_TYPE_WORDS.get(t, t) for t in expected)
+            " or ".join(str(_TYPE_WORDS.get(t, t)) for t in expected)
             if isinstance(expected, list) else _TYPE_WORDS.get(expected, expected)
         )
         yield source.diagnostic(path, "ML203", f"expected {words}, got {_type_name(instance)}",
@@ -264,13 +265,13 @@ def _translate(error: Any, source: SourceMap) -> Iterable[Diagnostic]:
         return
     if validator in ("minProperties", "minItems", "minLength"):
         name = f"'{path[-1]}'" if path and isinstance(path[-1], str) else "this value"
-        hint = "add at least one state" if path and path[-1] == "states" else None
-        yield source.diagnostic(path, "ML203", f"{name} must not be empty", hint=hint)
+        empty_hint = "add at least one state" if path and path[-1] == "states" else None
+        yield source.diagnostic(path, "ML203", f"{name} must not be empty", hint=empty_hint)
         return
     yield source.diagnostic(path, "ML200", error.message)
 
 
-def _type_hint(path: tuple[object, ...], expected: object) -> str | None:
+def _type_hint(path: tuple[Any, ...], expected: object) -> str | None:
     if not path and expected == "object":
         return "a mission file is a mapping of keys such as missionlang, name, initial and " \
             "states; remove the leading '- '"
@@ -285,11 +286,11 @@ def _is_identifier(key: object) -> bool:
     return isinstance(key, str) and key.isidentifier() and key.isascii()
 
 
-def _is_state_path(path: tuple[object, ...]) -> bool:
+def _is_state_path(path: tuple[Any, ...]) -> bool:
     return len(path) >= 2 and path[-2] == "states"
 
 
-def _where(path: tuple[object, ...]) -> str:
+def _where(path: tuple[Any, ...]) -> str:
     if not path:
         return " at the top level"
     if len(path) >= 2 and path[-2] == "states":
@@ -301,7 +302,7 @@ def _where(path: tuple[object, ...]) -> str:
     return f" in '{path[-1]}'" if isinstance(path[-1], str) else ""
 
 
-def _required_hint(key: str, path: tuple[object, ...] = ()) -> str | None:
+def _required_hint(key: str, path: tuple[Any, ...] = ()) -> str | None:
     if key == "states" and path:
         return None
     return {
@@ -316,7 +317,7 @@ def _required_hint(key: str, path: tuple[object, ...] = ()) -> str | None:
     }.get(key)
 
 
-def _trigger_problem(kind: str, instance: object, path: tuple[object, ...],
+def _trigger_problem(kind: str, instance: object, path: tuple[Any, ...],
                      source: SourceMap) -> Diagnostic:
     allowed = ("when", "event") if kind == "interrupt" else _TRIGGERS
     present = [k for k in instance if k in allowed] if isinstance(instance, dict) else []
@@ -344,7 +345,7 @@ def _trigger_problem(kind: str, instance: object, path: tuple[object, ...],
     )
 
 
-def _state_shape_problem(error: Any, instance: object, path: tuple[object, ...],
+def _state_shape_problem(error: Any, instance: object, path: tuple[Any, ...],
                          source: SourceMap) -> Diagnostic:
     keys = set(instance) if isinstance(instance, dict) else set()
     name = path[-1] if path else "?"
