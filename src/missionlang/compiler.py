@@ -26,7 +26,7 @@ from missionlang.diagnostics import Diagnostic, JsonPath, Severity, suggestion_h
 from missionlang.guards import GuardError, check_guard, parse_guard
 from missionlang.loader import SourceMap, load_file, load_text
 from missionlang.registry import PluginLoadError, Registry, UnknownPlugin, behaviors
-from missionlang.schema import validate_data
+from missionlang.schema import ValueChecker, validate_data
 from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue
 from missionlang.units import DIMENSIONLESS, Dim, Quantity, UnitError, describe, parse_quantity
 from missionlang.units import parse_unit as _parse_unit
@@ -862,7 +862,7 @@ class _Compiler:
         value = self.substitute(unit, raw, path)
         if value is _Missing:
             return _Missing
-        for error in _prop_validator(cls, key).iter_errors(value):
+        for error in _prop_checker(cls, key).errors(value):
             self.problems.add(unit, (*path, *error.absolute_path), "ML302",
                               f"param '{key}' of behavior '{cls.name}': "
                               f"{_schema_message(error)}", hint=_param_doc(prop))
@@ -1055,9 +1055,7 @@ class _Compiler:
             self.problems.add(unit, path, "ML315", f"action '{spec.name}' needs an argument",
                               hint=f"e.g. '{spec.examples[0]}'" if spec.examples else spec.doc)
             return False
-        from jsonschema import Draft202012Validator
-
-        for error in Draft202012Validator(dict(spec.args_schema)).iter_errors(arg):
+        for error in _action_checker(spec.name, spec.args_schema).errors(arg):
             self.problems.add(unit, (*path, spec.name), "ML315",
                               f"action '{spec.name}': {_schema_message(error)}",
                               hint=f"e.g. '{spec.examples[0]}'" if spec.examples else None)
@@ -1075,11 +1073,19 @@ class _MissingType:
 _Missing: Any = _MissingType()
 
 
-@cache
-def _prop_validator(cls: type[Behavior], key: str) -> Any:
-    from jsonschema import Draft202012Validator
+_ACTION_CHECKERS: dict[str, ValueChecker] = {}
 
-    return Draft202012Validator(dict(cls.params_schema["properties"][key]))
+
+def _action_checker(name: str, schema: Mapping[str, Any]) -> ValueChecker:
+    checker = _ACTION_CHECKERS.get(name)
+    if checker is None or checker.schema != schema:
+        checker = _ACTION_CHECKERS[name] = ValueChecker(schema)
+    return checker
+
+
+@cache
+def _prop_checker(cls: type[Behavior], key: str) -> ValueChecker:
+    return ValueChecker(cls.params_schema["properties"][key])
 
 
 def _schema_message(error: Any) -> str:

@@ -123,6 +123,35 @@ def is_valid_fast(data: object) -> bool:
     return True
 
 
+class ValueChecker:
+    """Checks values against one small schema (a behavior param, an action argument).
+
+    The fast check answers the common case (the value is fine) without importing jsonschema;
+    only a failing value pays for jsonschema's detailed errors.
+    """
+
+    def __init__(self, schema: Mapping[str, Any]):
+        self.schema = dict(schema)
+        self._fast: Any = None
+        self._full: Any = None
+
+    def errors(self, value: object) -> list[Any]:
+        import fastjsonschema
+
+        if self._fast is None:
+            self._fast = fastjsonschema.compile(self.schema)
+        try:
+            self._fast(value)
+            return []
+        except fastjsonschema.JsonSchemaException:
+            pass
+        if self._full is None:
+            from jsonschema import Draft202012Validator
+
+            self._full = Draft202012Validator(self.schema)
+        return list(self._full.iter_errors(value))
+
+
 def validate_data(data: object, source: SourceMap) -> list[Diagnostic]:
     """Every schema problem of ``data``, as diagnostics in document order."""
     if len(source.values) >= FAST_CHECK_MIN_VALUES and is_valid_fast(data):
