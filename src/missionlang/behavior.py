@@ -41,10 +41,12 @@ class StopReason(str, Enum):
 
 @dataclass(frozen=True)
 class StepResult:
-    """What ``step`` returns: RUNNING or an outcome name, plus the commands for the adapter."""
+    """What ``step`` returns: RUNNING or an outcome name, plus the commands for the adapter and
+    the values of the signals the behavior publishes (names from its ``publishes``)."""
 
     status: Status | str
     commands: Mapping[str, Any] = field(default_factory=dict)
+    signals: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def running(self) -> bool:
@@ -52,10 +54,17 @@ class StepResult:
 
 
 class BehaviorContext(Protocol):
-    """The read-only view a behavior gets of the platform (the interpreter provides it)."""
+    """The read-only view a behavior gets of the platform (the interpreter provides it):
+    the signal table of this tick (SI values), the current time and the state it runs in."""
 
     @property
     def signals(self) -> Mapping[str, Any]: ...
+
+    @property
+    def t(self) -> float: ...
+
+    @property
+    def state(self) -> str: ...
 
 
 class Behavior(ABC):

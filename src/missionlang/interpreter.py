@@ -1,0 +1,676 @@
+"""The interpreter: a deterministic step function over explicit time (docs/semantics.md).
+
+Owns the active configuration of a compiled mission, the time each active state was entered,
+retry counters, ``for`` timers, pending events and behavior instances, and advances them one tick
+at a time: ``tick(t, signals, events)`` checks interrupts, then the active states' transitions
+(innermost first, document order), fires the first enabled one and chains eventless ones up to a
+bound, steps the active behavior, handles its outcome at once, and returns a TickResult that says
+what happened. It never reads a clock, sleeps or does I/O; a plugin's fault (an exception, a bad
+return value, a non-finite command) becomes the ``error`` outcome, never a crash.
+
+Imports the IR, the behavior contract and the registry; must not import the runner, adapters,
+CLI or anything heavy.
+"""
+
+from __future__ import annotations
+
+import math
+import traceback
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from missionlang import ir
+from missionlang.behavior import Behavior, Status, StepResult, StopReason
+from missionlang.registry import Registry, behaviors
+
+MAX_CHAIN = 32  # transitions in one tick before the mission is declared to be looping
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A plugin or guard that misbehaved; the mission carried on (usually via ``error``)."""
+
+    t: float
+    state: str
+    where: str  # "start", "step", "stop", "commands", "result", "guard", "signals", "chain"...
+    message: str
+    detail: str = ""  # the traceback, when there is one
+
+
+@dataclass(frozen=True)
+class TransitionRecord:
+    t: float
+    source: str  # the innermost active state before
+    target: str  # the innermost active state after
+    trigger: str  # event, outcome, when, after, interrupt, abort, unhandled_failure, fault
+    transition: str  # "<state>#<index>", "interrupt#<index>", or the built-in rule's name
+    event: str | None = None
+    outcome: str | None = None
+    recovery: bool = False
+    retry_exhausted: bool = False
+
+
+@dataclass(frozen=True)
+class TickResult:
+    t: float
+    active: tuple[str, ...]  # the active configuration, outermost first
+    commands: Mapping[str, Any]
+    transitions: tuple[TransitionRecord, ...] = ()
+    outcomes: tuple[tuple[str, str], ...] = ()  # (state, outcome) produced this tick
+    unhandled_events: tuple[str, ...] = ()
+    faults: tuple[Fault, ...] = ()
+    logs: tuple[str, ...] = ()
+    finished: ir.FinalKind | None = None
+
+    @property
+    def leaf(self) -> str:
+        return self.active[-1] if self.active else ""
+
+
+_EMPTY: Mapping[str, Any] = ir.EMPTY
+
+# Entry kinds, as small ints: the scan in tick() is the hot loop.
+_EVENT, _OUTCOME, _WHEN, _AFTER = 0, 1, 2, 3
+_KIND = {ir.TriggerKind.EVENT: _EVENT, ir.TriggerKind.OUTCOME: _OUTCOME,
+         ir.TriggerKind.WHEN: _WHEN, ir.TriggerKind.AFTER: _AFTER}
+
+
+@dataclass(frozen=True, eq=False)
+class _Entry:
+    """One candidate transition as the scan sees it (interrupts and state transitions alike)."""
+
+    kind: int
+    owner: str | None  # the state holding the transition; None for interrupts
+    target: str
+    guard: Callable[[Any], bool] | None
+    hold_s: float | None
+    event: str | None
+    outcome: str | None
+    after_s: float
+    actions: tuple[ir.Action, ...]
+    recovery: bool
+    retry: ir.Retry | None
+    name: str  # "<state>#<i>" or "interrupt#<i>"
+
+
+class _Context:
+    """What a behavior sees: the signal table, the time, its state (read-only by convention)."""
+
+    __slots__ = ("signals", "t", "state")
+
+    def __init__(self, signals: Mapping[str, Any], state: str):
+        self.signals = signals
+        self.t = 0.0
+        self.state = state
+
+
+class _Env:
+    """What a guard sees; one object, updated in place, so a tick allocates nothing for it."""
+
+    __slots__ = ("signals", "active_states")
+
+    def __init__(self, signals: Mapping[str, Any]):
+        self.signals = signals
+        self.active_states: frozenset[str] = frozenset()
+
+
+class _Running:
+    """A started behavior of the active leaf state."""
+
+    __slots__ = ("state", "instance", "cls", "context", "done")
+
+    def __init__(self, state: str, instance: Behavior, cls: type[Behavior], context: _Context):
+        self.state = state
+        self.instance = instance
+        self.cls = cls
+        self.context = context
+        self.done = False
+
+
+class Interpreter:
+    """Runs one compiled mission. Create it, call ``start``, then ``tick`` once per period."""
+
+    def __init__(self, mission: ir.Mission, *,
+                 registry: Registry[type[Behavior]] | None = None,
+                 max_chain: int = MAX_CHAIN):
+        self.mission = mission
+        self.registry = registry or behaviors()
+        self.max_chain = max_chain
+        self._states = mission.states
+        self._table: dict[str, Any] = {}
+        self._env = _Env(self._table)
+        self._published: dict[str, Any] = {}
+        self._leaf = ""
+        self._active: tuple[str, ...] = ()
+        self._entered: dict[str, float] = {}
+        self._retries: dict[str, int] = {}
+        self._timers: dict[str, tuple[float, int]] = {}
+        self._pending: list[str] = []
+        self._emitted: list[str] = []
+        self._running: _Running | None = None
+        self._finished: ir.FinalKind | None = None
+        self._started = False
+        self._tick_no = 0
+        self._t = 0.0
+        self._outcome: tuple[str, str] | None = None
+        # per-tick records (lists reused; turned into tuples only when something happened)
+        self._transitions: list[TransitionRecord] = []
+        self._outcomes: list[tuple[str, str]] = []
+        self._faults: list[Fault] = []
+        self._logs: list[str] = []
+        self._fault_keys: set[tuple[str, str]] = set()
+        self._classes: dict[str, type[Behavior]] = {}
+        self._interrupts = tuple(self._interrupt_entry(i) for i in mission.interrupts)
+        self._own = {name: tuple(self._transition_entry(t) for t in s.transitions)
+                     for name, s in mission.states.items()}
+        self._checks: dict[str, tuple[_Entry, ...]] = {}
+        self._configs: dict[str, tuple[tuple[str, ...], frozenset[str]]] = {}
+        self._safe = mission.safe_state
+        self._safe_region = frozenset(
+            n for n in mission.states
+            if self._safe is not None and (n == self._safe or n.startswith(self._safe + ".")))
+
+    # ------------------------------------------------------------------ public
+    @property
+    def active(self) -> tuple[str, ...]:
+        return self._active
+
+    @property
+    def leaf(self) -> str:
+        return self._leaf
+
+    @property
+    def finished(self) -> ir.FinalKind | None:
+        return self._finished
+
+    def time_in_state(self, state: str, t: float) -> float:
+        return t - self._entered[state]
+
+    def start(self, t: float, signals: Mapping[str, Any] | None = None) -> TickResult:
+        """Enter the initial state (and its initial children) at time ``t``."""
+        if self._started:
+            raise RuntimeError("the interpreter has already started")
+        self._started = True
+        self._begin(t, signals or {}, ())
+        self._enter_path(None, self.mission.initial, t)
+        self._chain(t)
+        return self._result(t, _EMPTY)
+
+    def tick(self, t: float, signals: Mapping[str, Any], events: Sequence[str] = ()
+             ) -> TickResult:
+        """Advance to time ``t`` with this tick's signals and external events."""
+        if not self._started:
+            raise RuntimeError("call start() before tick()")
+        self._begin(t, signals, events)
+        if self._finished is not None:
+            self._pending.clear()
+            return self._result(t, _EMPTY, unhandled=tuple(events))
+        self._chain(t)
+        commands = self._step_behavior(t) if self._finished is None else _EMPTY
+        unhandled = tuple(self._pending)
+        self._pending.clear()
+        return self._result(t, commands, unhandled=unhandled)
+
+    def stop(self, t: float) -> TickResult:
+        """Shut down: stop the running behavior (reason SHUTDOWN). The mission stays where it
+        is; nothing else runs."""
+        self._begin(t, self._table, ())
+        self._stop_behavior(StopReason.SHUTDOWN, t)
+        return self._result(t, _EMPTY)
+
+    # ------------------------------------------------------------------ tick parts
+    def _begin(self, t: float, signals: Mapping[str, Any], events: Sequence[str]) -> None:
+        self._t = t
+        self._tick_no += 1
+        table = self._table
+        if signals is not table:
+            table.update(signals)
+        if self._published:
+            table.update(self._published)
+        table["t"] = t
+        if self._leaf:
+            table["state.time_s"] = t - self._entered[self._leaf]
+        if self._emitted:
+            self._pending.extend(self._emitted)
+            self._emitted.clear()
+        if events:
+            self._pending.extend(events)
+        self._transitions.clear()
+        self._outcomes.clear()
+        self._faults.clear()
+        self._logs.clear()
+
+    def _result(self, t: float, commands: Mapping[str, Any],
+                unhandled: tuple[str, ...] = ()) -> TickResult:
+        return TickResult(
+            t=t, active=self._active, commands=commands,
+            transitions=tuple(self._transitions) if self._transitions else (),
+            outcomes=tuple(self._outcomes) if self._outcomes else (),
+            unhandled_events=unhandled,
+            faults=tuple(self._faults) if self._faults else (),
+            logs=tuple(self._logs) if self._logs else (),
+            finished=self._finished,
+        )
+
+    def _chain(self, t: float) -> None:
+        """Fire enabled transitions until none is, at most ``max_chain`` of them."""
+        fired = 0
+        while self._finished is None:
+            entry = self._scan(t)
+            if entry is not None:
+                self._fire(entry, t)
+            elif not self._settle(t):
+                return
+            fired += 1
+            if fired >= self.max_chain:
+                self._runaway(t)
+                return
+
+    def _settle(self, t: float) -> bool:
+        """After a scan found nothing: an outcome nobody handled, or an unhandled ``abort``.
+        True when the scan must run again."""
+        if self._outcome is not None:
+            owner, outcome = self._outcome
+            self._outcome = None
+            if outcome in self._states[owner].failure_outcomes:
+                self._to_safe(t, "unhandled_failure",
+                              f"outcome '{outcome}' of '{owner}' is not handled", outcome=outcome)
+            return True  # a success outcome nobody waits for is simply dropped
+        if ir.ABORT_EVENT in self._pending:
+            self._pending.remove(ir.ABORT_EVENT)
+            if self._leaf not in self._safe_region:
+                self._to_safe(t, "abort", "abort", event=ir.ABORT_EVENT)
+            return True
+        return False
+
+    def _runaway(self, t: float) -> None:
+        message = (f"{self.max_chain} transitions in one tick (a cycle of eventless "
+                   "transitions?)")
+        self._fault(t, self._leaf, "chain", message)
+        if self._safe is None or self._leaf in self._safe_region:
+            self._finish(ir.FinalKind.FAILURE)
+            return
+        self._to_safe(t, "fault", message)
+        for _ in range(self.max_chain):  # the safe state gets one bounded chain of its own
+            entry = self._scan(t)
+            if entry is None:
+                self._outcome = None
+                return
+            self._fire(entry, t)
+            if self._finished is not None:
+                return
+        self._fault(t, self._leaf, "chain", "runaway transitions from the safe state too")
+        self._finish(ir.FinalKind.FAILURE)
+
+    def _scan(self, t: float) -> _Entry | None:
+        leaf = self._leaf
+        checks = self._checks.get(leaf)
+        if checks is None:
+            checks = self._checks_for(leaf)
+        pending = self._pending
+        outcome = self._outcome
+        env = self._env
+        for e in checks:
+            kind = e.kind
+            if kind == _WHEN:
+                if self._guard(e, env, t):
+                    return e
+            elif kind == _AFTER:
+                owner = e.owner
+                # The tolerance absorbs float error: k/rate minus j/rate is not exact.
+                if owner is not None and t - self._entered[owner] >= e.after_s - 1e-9:
+                    return e
+            elif kind == _EVENT:
+                if pending and e.event in pending and (e.guard is None or self._guard(e, env, t)):
+                    return e
+            elif outcome is not None and outcome[0] == e.owner and outcome[1] == e.outcome:
+                if e.guard is None or self._guard(e, env, t):
+                    return e
+        return None
+
+    def _guard(self, e: _Entry, env: _Env, t: float) -> bool:
+        guard = e.guard
+        assert guard is not None
+        try:
+            value = guard(env)
+        except Exception as exc:  # a missing signal, a division by zero: a fault, not a crash
+            key = (e.name, type(exc).__name__)
+            if key not in self._fault_keys:  # once per guard and kind, until it works again
+                self._fault_keys.add(key)
+                self._fault(t, e.owner or self._leaf, "guard",
+                            f"guard of {e.name} failed: {type(exc).__name__}: {exc}")
+            return False
+        if self._fault_keys:
+            self._fault_keys.discard((e.name, "SignalMissing"))
+        if e.hold_s is None:
+            return bool(value)
+        if not value:
+            self._timers.pop(e.name, None)
+            return False
+        since, last = self._timers.get(e.name, (t, -2))
+        if last < self._tick_no - 1:
+            since = t  # not held on the previous tick: the hold starts now
+        self._timers[e.name] = (since, self._tick_no)
+        return t - since >= e.hold_s - 1e-9
+
+    def _fire(self, e: _Entry, t: float) -> None:
+        source = self._leaf
+        target = e.target
+        exhausted = False
+        if e.retry is not None:
+            count = self._retries.get(e.name, 0)
+            if count >= e.retry.max:
+                target = e.retry.then
+                exhausted = True
+                self._retries[e.name] = 0
+            else:
+                self._retries[e.name] = count + 1
+        if e.kind == _EVENT and e.event is not None:
+            self._pending.remove(e.event)
+        outcome = None
+        if e.kind == _OUTCOME:
+            outcome = e.outcome
+            self._outcome = None
+        trigger = "interrupt" if e.owner is None else ("event", "outcome", "when", "after")[e.kind]
+        owner = e.owner if e.owner is not None else source
+        self._transition(owner, target, e.actions, t, keep=e.name)
+        self._transitions.append(TransitionRecord(
+            t, source, self._leaf, trigger, e.name, e.event, outcome, e.recovery, exhausted))
+
+    def _to_safe(self, t: float, trigger: str, reason: str, *, event: str | None = None,
+                 outcome: str | None = None) -> None:
+        source = self._leaf
+        if self._safe is None or source in self._safe_region:
+            self._logs.append(f"{reason}: no safe state to go to; the mission ends in failure")
+            self._stop_behavior(StopReason.FAULT, t)
+            self._finish(ir.FinalKind.FAILURE)
+            self._transitions.append(TransitionRecord(t, source, source, trigger, trigger,
+                                                      event, outcome))
+            return
+        self._transition(source, self._safe, (), t, keep=None)
+        self._transitions.append(TransitionRecord(t, source, self._leaf, trigger, trigger,
+                                                  event, outcome, recovery=True))
+
+    # ------------------------------------------------------------------ configuration changes
+    def _transition(self, owner: str, target: str, actions: tuple[ir.Action, ...], t: float,
+                    keep: str | None) -> None:
+        states = self._states
+        domain = states[owner].parent
+        while domain is not None and not target.startswith(domain + "."):
+            domain = states[domain].parent
+        # exit inner → outer, down to (not including) the domain
+        for name in reversed(self._active):
+            if name == domain:
+                break
+            self._exit(name, t, keep)
+        self._run_actions(actions, t, self._leaf)
+        self._enter_path(domain, target, t)
+
+    def _exit(self, name: str, t: float, keep: str | None) -> None:
+        running = self._running
+        if running is not None and running.state == name:
+            self._stop_behavior(StopReason.PREEMPTED, t)
+        state = self._states[name]
+        self._run_actions(state.exit, t, name)
+        for tr in state.transitions:  # retry counters count consecutive firings of their edge
+            if tr.retry is not None and tr.id != keep:
+                self._retries.pop(tr.id, None)
+        self._entered.pop(name, None)
+        if self._outcome is not None and self._outcome[0] == name:
+            self._outcome = None
+        parent = state.parent
+        self._set_leaf(parent)
+
+    def _enter_path(self, domain: str | None, target: str, t: float) -> None:
+        states = self._states
+        path = []
+        node: str | None = target
+        while node is not None and node != domain:
+            path.append(node)
+            node = states[node].parent
+        path.reverse()
+        state = states[target]
+        while state.kind is ir.StateKind.COMPOSITE and state.initial:
+            path.append(state.initial)
+            state = states[state.initial]
+        for name in path:
+            self._enter(name, t)
+            if self._finished is not None:
+                return
+
+    def _enter(self, name: str, t: float) -> None:
+        state = self._states[name]
+        self._entered[name] = t
+        self._set_leaf(name)
+        for tr in state.transitions:
+            self._timers.pop(tr.id, None)
+        self._run_actions(state.enter, t, name)
+        if state.kind is ir.StateKind.FINAL:
+            if state.parent is None:
+                self._finish(state.final or ir.FinalKind.SUCCESS)
+            else:
+                done = ir.COMPOSITE_DONE if state.final is ir.FinalKind.SUCCESS \
+                    else ir.COMPOSITE_FAILED
+                self._outcome = (state.parent, done)
+                self._outcomes.append((state.parent, done))
+            return
+        if state.behavior is not None:
+            self._start_behavior(state, t)
+
+    def _set_leaf(self, name: str | None) -> None:
+        if name is None:
+            self._leaf, self._active = "", ()
+            self._env.active_states = frozenset()
+            return
+        config = self._configs.get(name)
+        if config is None:
+            active = tuple(reversed(self.mission.ancestors(name)))
+            config = self._configs[name] = (active, frozenset(active))
+        self._leaf = name
+        self._active, self._env.active_states = config
+        self._table["state.time_s"] = self._t - self._entered.get(name, self._t)
+
+    def _finish(self, kind: ir.FinalKind) -> None:
+        self._finished = kind
+        self._outcome = None
+
+    # ------------------------------------------------------------------ behaviors
+    def _behavior_class(self, name: str) -> type[Behavior]:
+        cls = self._classes.get(name)
+        if cls is None:
+            cls = self._classes[name] = self.registry.get(name)
+        return cls
+
+    def _start_behavior(self, state: ir.State, t: float) -> None:
+        assert state.behavior is not None
+        try:
+            cls = self._behavior_class(state.behavior)
+            instance = cls()
+        except Exception as exc:
+            self._fault(t, state.name, "load", f"behavior '{state.behavior}' could not be "
+                        f"created: {type(exc).__name__}: {exc}", traceback.format_exc())
+            self._error(state.name)
+            return
+        context = _Context(self._table, state.name)
+        context.t = t
+        running = _Running(state.name, instance, cls, context)
+        self._running = running
+        try:
+            instance.start(context, state.params, t)
+        except Exception as exc:
+            self._fault(t, state.name, "start", f"behavior '{state.behavior}' raised in "
+                        f"start(): {type(exc).__name__}: {exc}", traceback.format_exc())
+            self._stop_behavior(StopReason.FAULT, t)
+            self._error(state.name)
+
+    def _error(self, state: str) -> None:
+        self._outcome = (state, "error")
+        self._outcomes.append((state, "error"))
+
+    def _stop_behavior(self, reason: StopReason, t: float) -> None:
+        running = self._running
+        if running is None:
+            return
+        self._running = None
+        try:
+            running.instance.stop(reason)
+        except Exception as exc:  # the state is left all the same
+            self._fault(t, running.state, "stop", f"behavior '{running.cls.name}' raised in "
+                        f"stop(): {type(exc).__name__}: {exc}", traceback.format_exc())
+
+    def _step_behavior(self, t: float) -> Mapping[str, Any]:
+        running = self._running
+        if running is None or running.state != self._leaf:
+            return _EMPTY
+        running.context.t = t
+        name = running.cls.name
+        state = running.state
+        try:
+            result = running.instance.step(running.context, t)
+        except Exception as exc:
+            self._fault(t, state, "step", f"behavior '{name}' raised in step(): "
+                        f"{type(exc).__name__}: {exc}", traceback.format_exc())
+            return self._behavior_failed(t, state)
+        if type(result) is not StepResult and not isinstance(result, StepResult):
+            self._fault(t, state, "result", f"behavior '{name}' returned {result!r}, "
+                        "not a StepResult")
+            return self._behavior_failed(t, state)
+        status = result.status
+        commands = result.commands
+        if commands:
+            problem = _check_commands(commands)
+            if problem:
+                self._fault(t, state, "commands", f"behavior '{name}' commanded {problem}")
+                return self._behavior_failed(t, state)
+        if result.signals:
+            self._publish(running, result.signals, t)
+        if status is Status.RUNNING:
+            return commands
+        if status not in self._states[state].outcomes:
+            self._fault(t, state, "result", f"behavior '{name}' returned outcome {status!r}, "
+                        f"which it does not declare")
+            return self._behavior_failed(t, state)
+        self._stop_behavior(StopReason.OUTCOME, t)
+        outcome = str(status)
+        self._outcome = (state, outcome)
+        self._outcomes.append((state, outcome))
+        self._chain(t)
+        return commands if self._leaf == state and self._finished is None else _EMPTY
+
+    def _behavior_failed(self, t: float, state: str) -> Mapping[str, Any]:
+        self._stop_behavior(StopReason.FAULT, t)
+        self._error(state)
+        self._chain(t)
+        return _EMPTY
+
+    def _publish(self, running: _Running, values: Mapping[str, Any], t: float) -> None:
+        declared = {s.name for s in running.cls.publishes}
+        for key, value in values.items():
+            if key in declared:
+                self._published[key] = value
+            else:
+                self._fault(t, running.state, "signals", f"behavior '{running.cls.name}' "
+                            f"published '{key}', which it does not declare")
+
+    # ------------------------------------------------------------------ actions and records
+    def _run_actions(self, actions: tuple[ir.Action, ...], t: float, state: str) -> None:
+        for action in actions:
+            if action.name == "log":
+                self._logs.append(str(action.args))
+            elif action.name == "emit":
+                self._emitted.append(str(action.args))
+            else:
+                self._run_plugin_action(action, t, state)
+
+    def _run_plugin_action(self, action: ir.Action, t: float, state: str) -> None:
+        from missionlang.actions import actions
+
+        try:
+            spec = actions().get(action.name)
+            run = getattr(spec, "run", None)
+            if run is None:
+                raise RuntimeError(f"action '{action.name}' has no run function")
+            run(_Context(self._table, state), action.args)
+        except Exception as exc:
+            self._fault(t, state, "action", f"action '{action.name}' failed: "
+                        f"{type(exc).__name__}: {exc}", traceback.format_exc())
+
+    def _fault(self, t: float, state: str, where: str, message: str, detail: str = "") -> None:
+        self._faults.append(Fault(t, state, where, message, detail))
+
+    # ------------------------------------------------------------------ precomputation
+    def _transition_entry(self, tr: ir.Transition) -> _Entry:
+        guard = tr.guard
+        return _Entry(
+            kind=_KIND[tr.trigger], owner=tr.source, target=tr.target,
+            guard=guard.evaluate if guard is not None else None,
+            hold_s=guard.hold_s if guard is not None else None,
+            event=tr.event, outcome=tr.outcome,
+            after_s=tr.after_s if tr.after_s is not None else math.inf,
+            actions=tr.actions, recovery=tr.recovery, retry=tr.retry, name=tr.id)
+
+    def _interrupt_entry(self, it: ir.Interrupt) -> tuple[_Entry, frozenset[str]]:
+        guard = it.guard
+        entry = _Entry(
+            kind=_WHEN if guard is not None else _EVENT, owner=None, target=it.target,
+            guard=guard.evaluate if guard is not None else None,
+            hold_s=guard.hold_s if guard is not None else None, event=it.event, outcome=None,
+            after_s=math.inf, actions=it.actions, recovery=False, retry=None,
+            name=f"interrupt#{it.index}")
+        return entry, it.except_states
+
+    def _checks_for(self, leaf: str) -> tuple[_Entry, ...]:
+        if not leaf:
+            return ()
+        chain = self.mission.ancestors(leaf)
+        # An interrupt is suspended in its except list and while its own target is active
+        # (otherwise it would re-enter its target at every tick).
+        entries = [e for e, excepted in self._interrupts
+                   if not excepted.intersection(chain) and e.target not in chain]
+        for name in chain:
+            entries.extend(self._own[name])
+        checks = self._checks[leaf] = tuple(entries)
+        return checks
+
+
+def _check_commands(commands: object) -> str | None:
+    """Why a behavior's commands are unusable, or None when they are fine."""
+    if not isinstance(commands, Mapping):
+        return f"{type(commands).__name__} instead of a mapping"
+    for key, value in commands.items():
+        if not isinstance(key, str):
+            return f"a non-text key {key!r}"
+        problem = _check_value(value)
+        if problem:
+            return f"{key}={problem}"
+    return None
+
+
+def _check_value(value: object, depth: int = 0) -> str | None:
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return None
+    if isinstance(value, (int, float)):
+        return None if math.isfinite(value) else repr(value)
+    if depth > 3:
+        return "a structure nested too deeply"
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            problem = _check_value(v, depth + 1)
+            if problem:
+                return f"{{{k}: {problem}}}"
+        return None
+    if isinstance(value, (list, tuple)):
+        for v in value:
+            problem = _check_value(v, depth + 1)
+            if problem:
+                return f"[{problem}]"
+        return None
+    try:  # numpy arrays and scalars, without importing numpy
+        as_list = value.tolist()  # type: ignore[attr-defined]
+    except AttributeError:
+        return f"a {type(value).__name__}"
+    return _check_value(as_list, depth + 1)
+
+
+__all__ = ["Fault", "Interpreter", "TickResult", "TransitionRecord", "MAX_CHAIN"]

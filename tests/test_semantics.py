@@ -1,0 +1,675 @@
+"""One test per rule of docs/semantics.md (S1 ... S20), on small missions and scripted behaviors."""
+
+from __future__ import annotations
+
+import math
+import re
+import textwrap
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from missionlang import ir
+from missionlang.behavior import (
+    Behavior,
+    BehaviorContext,
+    Status,
+    StepResult,
+    StopReason,
+    params_object,
+    quantity_param,
+)
+from missionlang.compiler import compile_text
+from missionlang.interpreter import MAX_CHAIN, Interpreter, TickResult
+from missionlang.registry import BEHAVIOR_GROUP, Registry, _check_behavior_class
+from missionlang.signals import SignalSpec, SignalType
+
+DOCS = Path(__file__).resolve().parent.parent / "docs" / "semantics.md"
+LIFECYCLE: list[tuple[str, str, str]] = []  # (state, call, detail)
+
+
+class Script(Behavior):
+    """Returns ``outcome`` once ``after`` has passed since start; commands x = time in state."""
+
+    name = "script"
+    summary = "test double"
+    params_schema = params_object({
+        "after": quantity_param("s", "when to finish", default=math.inf),
+        "outcome": {"type": "string", "default": "done", "description": "what to return"},
+    })
+    success_outcomes = ("done", "reached")
+    failure_outcomes = ("lost",)
+    publishes = (SignalSpec("script.progress", SignalType.FLOAT, "s", "time running",
+                            "behavior:script"),)
+
+    def start(self, ctx: BehaviorContext, params: Mapping[str, Any], t: float) -> None:
+        self.t0 = t
+        self.params = params
+        LIFECYCLE.append((ctx.state, "start", ""))
+
+    def step(self, ctx: BehaviorContext, t: float) -> StepResult:
+        elapsed = t - self.t0
+        if elapsed >= self.params["after"]:
+            return StepResult(self.params["outcome"], {"x": elapsed})
+        return StepResult(Status.RUNNING, {"x": elapsed}, {"script.progress": elapsed})
+
+    def stop(self, reason: StopReason) -> None:
+        LIFECYCLE.append(("?", "stop", reason.value))
+
+
+class Faulty(Behavior):
+    name = "faulty"
+    summary = "misbehaves on purpose"
+    params_schema = params_object({"mode": {"type": "string", "description": "how"}},
+                                  required=["mode"])
+    success_outcomes = ("done",)
+
+    def start(self, ctx: BehaviorContext, params: Mapping[str, Any], t: float) -> None:
+        self.mode = params["mode"]
+        LIFECYCLE.append((ctx.state, "start", self.mode))
+        if self.mode == "raise_start":
+            raise RuntimeError("boom in start")
+
+    def step(self, ctx: BehaviorContext, t: float) -> StepResult:
+        mode = self.mode
+        if mode == "raise_step":
+            raise ValueError("boom in step")
+        if mode == "none_result":
+            return None  # type: ignore[return-value]
+        if mode == "nan":
+            return StepResult(Status.RUNNING, {"thrust": float("nan")})
+        if mode == "bad_outcome":
+            return StepResult("exploded")
+        if mode == "bad_commands":
+            return StepResult(Status.RUNNING, [1, 2])  # type: ignore[arg-type]
+        if mode == "raise_stop":
+            return StepResult("done")
+        return StepResult(Status.RUNNING)
+
+    def stop(self, reason: StopReason) -> None:
+        LIFECYCLE.append(("?", "stop", reason.value))
+        if self.mode == "raise_stop":
+            raise RuntimeError("boom in stop")
+
+
+@pytest.fixture
+def registry() -> Registry[type[Behavior]]:
+    reg: Registry[type[Behavior]] = Registry(BEHAVIOR_GROUP, "behavior", _check_behavior_class,
+                                             discover=False)
+    reg.register(Script)
+    reg.register(Faulty)
+    LIFECYCLE.clear()
+    return reg
+
+
+class Run:
+    """Drives an interpreter at 10 Hz and keeps what happened."""
+
+    def __init__(self, body: str, registry: Registry[type[Behavior]], **signals: Any):
+        text = "missionlang: 1\nname: t\nevents: {go: g, other: o, ping: p}\n" + \
+            textwrap.dedent(body)
+        result = compile_text(text, name="t.yaml", registry=registry)
+        assert result.ok, [f"{d.line}:{d.column} {d.message}" for d in result.diagnostics]
+        assert result.mission is not None
+        self.mission: ir.Mission = result.mission
+        self.interp = Interpreter(self.mission, registry=registry)
+        self.signals: dict[str, Any] = {"pose.z": 0.0, "battery.percent": 100.0, **signals}
+        self.results: list[TickResult] = [self.interp.start(0.0, self.signals)]
+        self.k = 0
+
+    def tick(self, *events: str, **signals: Any) -> TickResult:
+        self.k += 1
+        self.signals.update(signals)
+        result = self.interp.tick(self.k / 10, self.signals, events)
+        self.results.append(result)
+        return result
+
+    def until(self, k: int, **signals: Any) -> None:
+        while self.k < k:
+            self.tick(**signals)
+
+    @property
+    def leaf(self) -> str:
+        return self.interp.leaf
+
+    def trace(self) -> list[tuple[float, str, str, str]]:
+        return [(round(r.t, 3), tr.source, tr.target, tr.trigger)
+                for r in self.results for tr in r.transitions]
+
+
+def test_every_rule_has_a_test() -> None:
+    rules = set(re.findall(r"^\*\*S(\d+) ", DOCS.read_text(encoding="utf-8"), re.M))
+    tests = {m.group(1) for name in globals() if (m := re.match(r"test_s(\d+)_", name))}
+    assert rules and rules == tests
+
+
+# ---------------------------------------------------------------------------------- S1, S2
+CHAIN = """
+initial: a
+states:
+  a:
+    transitions:
+      - when: pose.z > 1 m
+        to: b
+  b:
+    behavior: script
+    with: {after: 0.3 s}
+    transitions:
+      - outcome: done
+        to: c
+  c:
+    transitions:
+      - event: go
+        to: a
+"""
+
+
+def test_s1_same_inputs_same_trace(registry: Registry[type[Behavior]]) -> None:
+    def once() -> list[tuple[float, str, str, str]]:
+        run = Run(CHAIN, registry)
+        for k in range(1, 40):
+            run.tick(*(["go"] if k % 9 == 0 else []), **{"pose.z": 2.0 if k % 5 else 0.0})
+        return run.trace()
+
+    first = once()
+    assert len(first) > 5 and first == once()
+
+
+def test_s2_start_enters_initial_children_and_chains(registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    initial: outer
+    states:
+      outer:
+        initial: inner
+        enter: [{log: outer}]
+        states:
+          inner:
+            enter: [{log: inner}]
+            transitions:
+              - when: pose.z < 1 m
+                to: second
+          second:
+            behavior: script
+    """, registry)
+    start = run.results[0]
+    assert start.logs == ("outer", "inner")
+    assert start.active == ("outer", "outer.second")
+    assert [tr.target for tr in start.transitions] == ["outer.second"]
+    assert LIFECYCLE == [("outer.second", "start", "")]
+
+
+# ---------------------------------------------------------------------------------- S3, S4
+ORDER = """
+initial: outer
+interrupts:
+  - when: battery.percent < 20 %
+    to: low
+    except: [low]
+states:
+  outer:
+    initial: inner
+    transitions:
+      - when: pose.z > 1 m
+        to: by_outer
+    states:
+      inner:
+        transitions:
+          - when: pose.z > 1 m
+            to: by_inner_first
+          - when: pose.z > 1 m
+            to: by_inner_second
+  by_outer: {}
+  by_inner_first: {}
+  by_inner_second: {}
+  low: {}
+"""
+
+
+def test_s3_interrupts_then_innermost_then_document_order(
+        registry: Registry[type[Behavior]]) -> None:
+    run = Run(ORDER, registry)
+    run.tick(**{"pose.z": 2.0})
+    assert run.leaf == "by_inner_first"
+    run = Run(ORDER, registry)
+    run.tick(**{"pose.z": 2.0, "battery.percent": 10.0})
+    assert run.leaf == "low"
+    assert run.results[-1].transitions[0].trigger == "interrupt"
+
+
+def test_s4_except_suspends_an_interrupt(registry: Registry[type[Behavior]]) -> None:
+    body = ORDER.replace("except: [low]", "except: [outer]")
+    run = Run(body, registry)
+    run.tick(**{"battery.percent": 10.0})
+    assert run.leaf == "outer.inner"  # 'inner' is a child of an excepted state
+    result = run.tick(**{"pose.z": 2.0})
+    # Once 'outer' is left the interrupt applies again, in the same tick (S10).
+    assert [tr.target for tr in result.transitions] == ["by_inner_first", "low"]
+    assert run.tick().transitions == ()  # and not again while its target is active
+
+
+# ---------------------------------------------------------------------------------- S5, S6
+EVENTS = """
+initial: a
+states:
+  a:
+    transitions:
+      - event: go
+        when: pose.z > 1 m
+        to: b
+  b:
+    transitions:
+      - event: go
+        to: c
+  c: {}
+"""
+
+
+def test_s5_events_are_consumed_and_unhandled_ones_dropped(
+        registry: Registry[type[Behavior]]) -> None:
+    run = Run(EVENTS, registry, **{"pose.z": 2.0})
+    result = run.tick("go", "other")
+    assert run.leaf == "b"
+    assert result.unhandled_events == ("other",)
+    assert result.faults == ()
+    result = run.tick("go", "go")  # two occurrences: one moves b → c, one is left over
+    assert run.leaf == "c" and result.unhandled_events == ("go",)
+    assert run.tick().unhandled_events == ()  # dropped, not carried over
+
+
+def test_s6_when_guards_an_event(registry: Registry[type[Behavior]]) -> None:
+    run = Run(EVENTS, registry)
+    result = run.tick("go")
+    assert run.leaf == "a" and result.unhandled_events == ("go",)
+    run.tick("go", **{"pose.z": 2.0})
+    assert run.leaf == "b"
+
+
+# ---------------------------------------------------------------------------------- S7, S8
+def test_s7_after_counts_time_in_the_holding_state(registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    initial: outer
+    states:
+      outer:
+        initial: x
+        transitions:
+          - after: 1 s
+            to: timed_out
+        states:
+          x:
+            transitions:
+              - after: 0.3 s
+                to: y
+          y:
+            transitions:
+              - after: 0.3 s
+                to: x
+      timed_out: {}
+    """, registry)
+    run.until(9)
+    assert run.leaf.startswith("outer.")
+    run.tick()
+    assert run.leaf == "timed_out" and run.results[-1].t == pytest.approx(1.0)
+    assert [t for t, *_ in run.trace()][:2] == [0.3, 0.6]
+
+
+def test_s8_for_needs_the_guard_held_at_every_tick(registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    initial: a
+    states:
+      a:
+        transitions:
+          - when: pose.z > 1 m for 0.5 s
+            to: b
+      b: {}
+    """, registry)
+    run.until(3, **{"pose.z": 2.0})  # held from t=0.1 to 0.3
+    run.tick(**{"pose.z": 0.0})  # broken at 0.4: the hold restarts
+    run.until(9, **{"pose.z": 2.0})  # held again from 0.5
+    assert run.leaf == "a"
+    run.tick()
+    assert run.leaf == "b" and run.results[-1].t == pytest.approx(1.0)
+
+
+# ---------------------------------------------------------------------------------- S9
+def test_s9_exit_inner_to_outer_then_do_then_enter_outer_to_inner(
+        registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    initial: p
+    states:
+      p:
+        initial: q
+        exit: [{log: exit p}]
+        states:
+          q:
+            behavior: script
+            exit: [{log: exit q}]
+            transitions:
+              - when: pose.z > 1 m
+                to: r
+                do: [{log: do}]
+              - event: go
+                to: q
+      r:
+        initial: s
+        enter: [{log: enter r}]
+        states:
+          s:
+            enter: [{log: enter s}]
+            behavior: script
+    """, registry)
+    result = run.tick("go")  # a self-transition leaves and re-enters q, not p
+    assert result.logs == ("exit q",)
+    assert [call for _, call, _ in LIFECYCLE] == ["start", "stop", "start"]
+    result = run.tick(**{"pose.z": 2.0})
+    assert result.logs == ("exit q", "exit p", "do", "enter r", "enter s")
+    assert LIFECYCLE[-2:] == [("?", "stop", "preempted"), ("r.s", "start", "")]
+    assert run.interp.active == ("r", "r.s")
+
+
+# ---------------------------------------------------------------------------------- S10
+def test_s10_chains_are_bounded(registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    initial: a
+    safe_state: safe
+    states:
+      a:
+        transitions:
+          - when: pose.z > 1 m
+            to: b
+      b:
+        transitions:
+          - when: pose.z > 1 m
+            to: a
+      safe: {}
+    """, registry)
+    result = run.tick(**{"pose.z": 0.5})
+    assert result.transitions == ()
+    result = run.tick(**{"pose.z": 2.0})
+    assert run.leaf == "safe"
+    assert [f.where for f in result.faults] == ["chain"]
+    assert len(result.transitions) == MAX_CHAIN + 1
+
+
+# ---------------------------------------------------------------------------------- S11, S12
+OUTCOMES = """
+initial: work
+safe_state: safe
+states:
+  work:
+    behavior: script
+    with: {after: 0.3 s, outcome: OUT}
+    transitions:
+      - outcome: done
+        to: next
+  next: {}
+  safe: {}
+"""
+
+
+def test_s11_outcome_transitions_fire_in_the_same_tick(
+        registry: Registry[type[Behavior]]) -> None:
+    run = Run(OUTCOMES.replace("OUT", "done"), registry)
+    first = run.tick()
+    assert first.commands == {"x": pytest.approx(0.1)}
+    run.until(2)
+    result = run.tick()
+    assert result.outcomes == (("work", "done"),)
+    assert [tr.target for tr in result.transitions] == ["next"]
+    assert result.commands == {}  # the behavior's state is no longer active
+    assert LIFECYCLE[-1] == ("?", "stop", "outcome")
+
+
+def test_s12_unhandled_failure_goes_to_safe_state_success_is_dropped(
+        registry: Registry[type[Behavior]]) -> None:
+    run = Run(OUTCOMES.replace("OUT", "lost"), registry)
+    run.until(3)
+    assert run.leaf == "safe"
+    assert run.results[-1].transitions[0].trigger == "unhandled_failure"
+    run = Run(OUTCOMES.replace("OUT", "reached"), registry)
+    run.until(6)
+    assert run.leaf == "work" and run.trace() == []
+    assert run.results[-1].commands == {}  # finished behaviors are not stepped again
+
+
+# ---------------------------------------------------------------------------------- S13
+FAULTY = """
+initial: f
+safe_state: safe
+states:
+  f:
+    behavior: faulty
+    with: {mode: MODE}
+    transitions:
+      - outcome: done
+        to: next
+  next: {}
+  safe: {}
+"""
+
+
+@pytest.mark.parametrize(("mode", "where", "leaf"), [
+    ("raise_start", "start", "safe"),
+    ("raise_step", "step", "safe"),
+    ("none_result", "result", "safe"),
+    ("nan", "commands", "safe"),
+    ("bad_outcome", "result", "safe"),
+    ("bad_commands", "commands", "safe"),
+    ("raise_stop", "stop", "next"),
+])
+def test_s13_plugin_faults_become_error(registry: Registry[type[Behavior]], mode: str,
+                                        where: str, leaf: str) -> None:
+    run = Run(FAULTY.replace("MODE", mode), registry)
+    run.until(2)
+    faults = [f for r in run.results for f in r.faults]
+    assert [f.where for f in faults] == [where]
+    assert run.leaf == leaf
+    assert all(not r.commands for r in run.results)
+    if where != "stop":
+        assert ("f", "error") in [o for r in run.results for o in r.outcomes]
+
+
+def test_s13_a_guard_that_fails_is_false_and_reported_once(
+        registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    initial: a
+    states:
+      a:
+        transitions:
+          - when: estimator.contact_force > 2 N
+            to: b
+          - after: 0.5 s
+            to: b
+      b: {}
+    """, registry)
+    run.until(4)
+    faults = [f for r in run.results for f in r.faults]
+    assert len(faults) == 1 and "estimator.contact_force" in faults[0].message
+    run.until(5)
+    assert run.leaf == "b"
+
+
+# ---------------------------------------------------------------------------------- S14, S15
+COMPOSITE = """
+initial: job
+safe_state: safe
+states:
+  job:
+    initial: step
+    transitions:
+      - outcome: done
+        to: finished
+    states:
+      step:
+        transitions:
+          - event: go
+            to: ok
+          - event: other
+            to: bad
+      ok: {final: success}
+      bad: {final: failure}
+  finished: {final: success}
+  safe: {final: failure}
+"""
+
+
+def test_s14_a_final_child_completes_its_composite(registry: Registry[type[Behavior]]) -> None:
+    run = Run(COMPOSITE, registry)
+    result = run.tick("go")
+    assert ("job", "done") in result.outcomes
+    assert run.leaf == "finished"
+    run = Run(COMPOSITE, registry)
+    result = run.tick("other")
+    assert ("job", "failed") in result.outcomes
+    assert run.leaf == "safe" and result.transitions[-1].trigger == "unhandled_failure"
+
+
+def test_s15_a_top_level_final_ends_the_mission(registry: Registry[type[Behavior]]) -> None:
+    run = Run(COMPOSITE, registry)
+    result = run.tick("go")
+    assert result.finished is ir.FinalKind.SUCCESS
+    later = run.tick("go")
+    assert later.finished is ir.FinalKind.SUCCESS
+    assert later.transitions == () and later.unhandled_events == ("go",)
+    run = Run(COMPOSITE, registry)
+    assert run.tick("other").finished is ir.FinalKind.FAILURE
+
+
+# ---------------------------------------------------------------------------------- S16
+RETRY = """
+initial: pick
+states:
+  pick:
+    transitions:
+      - event: go
+        to: reset
+        recovery: true
+        retry: {max: 2, then: give_up}
+      - event: other
+        to: elsewhere
+  reset:
+    transitions:
+      - after: 0 s
+        to: pick
+  elsewhere:
+    transitions:
+      - event: go
+        to: pick
+  give_up: {}
+"""
+
+
+def test_s16_retry_counts_consecutive_firings(registry: Registry[type[Behavior]]) -> None:
+    run = Run(RETRY, registry)
+    run.tick("go")
+    run.tick("go")
+    assert run.leaf == "pick"
+    result = run.tick("go")
+    assert run.leaf == "give_up" and result.transitions[0].retry_exhausted
+    # Leaving 'pick' by another transition resets its counter.
+    run = Run(RETRY, registry)
+    run.tick("go")
+    run.tick("go")
+    run.tick("other")
+    run.tick("go")  # back to pick
+    run.tick("go")
+    run.tick("go")
+    assert run.leaf == "pick"
+
+
+# ---------------------------------------------------------------------------------- S17
+def test_s17_abort_goes_to_the_safe_state(registry: Registry[type[Behavior]]) -> None:
+    body = """
+    initial: a
+    safe_state: safe
+    states:
+      a:
+        behavior: script
+      safe:
+        transitions:
+          - event: go
+            to: a
+    """
+    run = Run(body, registry)
+    result = run.tick("abort")
+    assert run.leaf == "safe" and result.transitions[0].trigger == "abort"
+    assert LIFECYCLE[-1] == ("?", "stop", "preempted")
+    result = run.tick("abort")
+    assert run.leaf == "safe" and result.transitions == () and result.unhandled_events == ()
+    run = Run(body.replace("    safe_state: safe\n", ""), registry)
+    assert run.tick("abort").finished is ir.FinalKind.FAILURE
+
+
+# ---------------------------------------------------------------------------------- S18
+def test_s18_every_start_has_one_stop(registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    initial: a
+    states:
+      a:
+        behavior: script
+        with: {after: 0.2 s}
+        transitions:
+          - outcome: done
+            to: b
+      b:
+        behavior: script
+        transitions:
+          - event: go
+            to: a
+    """, registry)
+    for k in range(1, 30):
+        run.tick(*(["go"] if k % 4 == 0 else []))
+    run.interp.stop(3.0)
+    calls = [call for _, call, _ in LIFECYCLE]
+    assert calls.count("start") == calls.count("stop") > 3
+    assert all(a != b for a, b in zip(calls, calls[1:], strict=False))  # start, stop, start...
+    assert LIFECYCLE[-1][2] == "shutdown"
+
+
+# ---------------------------------------------------------------------------------- S19, S20
+def test_s19_emit_is_delivered_next_tick(registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    initial: a
+    states:
+      a:
+        transitions:
+          - event: go
+            to: b
+            do: [{emit: ping}, {log: went}]
+      b:
+        transitions:
+          - event: ping
+            to: c
+      c: {}
+    """, registry)
+    result = run.tick("go")
+    assert run.leaf == "b" and result.logs == ("went",)
+    run.tick()
+    assert run.leaf == "c"
+
+
+def test_s20_guards_read_observations_published_signals_and_time(
+        registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    initial: a
+    states:
+      a:
+        behavior: script
+        transitions:
+          - when: script.progress > 0.25 s and t > 0.3 s and state.time_s > 0.3 s
+            to: b
+      b:
+        transitions:
+          - when: state.time_s > 0.25 s
+            to: c
+      c: {}
+    """, registry)
+    run.until(3)  # at t=0.3 the published progress is still that of t=0.2
+    assert run.leaf == "a"
+    run.tick()
+    assert run.leaf == "b"
+    run.until(6)  # b entered at 0.4; state.time_s is measured from there
+    assert run.leaf == "b"
+    run.tick()
+    assert run.leaf == "c" and run.results[-1].t == pytest.approx(0.7)
