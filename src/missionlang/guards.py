@@ -853,6 +853,51 @@ def _binary(fn: Callable[[Any, Any], Any], left: _Typed, right: _Typed) -> _Fn:
     return run
 
 
+_FLIPPED = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}
+
+
+def _compare_signal(name: str, op: str, constant: Any) -> _Fn:
+    """``signals[name] OP constant`` as a single closure (written out per operator: calling
+    operator.ge through a variable would cost another call per evaluation)."""
+    if op == "<":
+        def run(env: Any) -> object:
+            try:
+                return env.signals[name] < constant
+            except KeyError:
+                raise SignalMissing(name) from None
+    elif op == "<=":
+        def run(env: Any) -> object:
+            try:
+                return env.signals[name] <= constant
+            except KeyError:
+                raise SignalMissing(name) from None
+    elif op == ">":
+        def run(env: Any) -> object:
+            try:
+                return env.signals[name] > constant
+            except KeyError:
+                raise SignalMissing(name) from None
+    elif op == ">=":
+        def run(env: Any) -> object:
+            try:
+                return env.signals[name] >= constant
+            except KeyError:
+                raise SignalMissing(name) from None
+    elif op == "==":
+        def run(env: Any) -> object:
+            try:
+                return env.signals[name] == constant
+            except KeyError:
+                raise SignalMissing(name) from None
+    else:
+        def run(env: Any) -> object:
+            try:
+                return env.signals[name] != constant
+            except KeyError:
+                raise SignalMissing(name) from None
+    return run
+
+
 def _and(left: _Fn, right: _Fn) -> _Fn:
     def run(env: Any) -> object:
         return left(env) and right(env)
@@ -1146,6 +1191,12 @@ class _Checker:
         if left.is_const and right.is_const:
             value = bool(fn(left.const, right.const))
             return _Typed(_BOOL, fn=_constant(value), const=value)
+        # The commonest guard, 'signal OP constant', gets one closure instead of three.
+        if isinstance(node.left, Name) and right.is_const:
+            return _Typed(_BOOL, fn=_compare_signal(node.left.name, node.op, right.const))
+        if isinstance(node.right, Name) and left.is_const:
+            return _Typed(_BOOL, fn=_compare_signal(node.right.name, _FLIPPED[node.op],
+                                                    left.const))
         return _Typed(_BOOL, fn=_binary(fn, left, right))
 
     def logic(self, node: Logic) -> _Typed:

@@ -18,7 +18,7 @@ import math
 import traceback
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from missionlang import ir
 from missionlang.behavior import Behavior, Status, StepResult, StopReason
@@ -51,8 +51,9 @@ class TransitionRecord:
     retry_exhausted: bool = False
 
 
-@dataclass(frozen=True)
-class TickResult:
+class TickResult(NamedTuple):
+    """What one tick did. A tuple, not a dataclass: one is made per tick, so it must be cheap."""
+
     t: float
     active: tuple[str, ...]  # the active configuration, outermost first
     commands: Mapping[str, Any]
@@ -69,6 +70,7 @@ class TickResult:
 
 
 _EMPTY: Mapping[str, Any] = ir.EMPTY
+_tuple_new = tuple.__new__
 
 # Entry kinds, as small ints: the scan in tick() is the hot loop.
 _EVENT, _OUTCOME, _WHEN, _AFTER = 0, 1, 2, 3
@@ -159,12 +161,14 @@ class Interpreter:
         self._outcomes: list[tuple[str, str]] = []
         self._faults: list[Fault] = []
         self._logs: list[str] = []
+        self._dirty = False
         self._fault_keys: set[tuple[str, str]] = set()
         self._classes: dict[str, type[Behavior]] = {}
         self._interrupts = tuple(self._interrupt_entry(i) for i in mission.interrupts)
         self._own = {name: tuple(self._transition_entry(t) for t in s.transitions)
                      for name, s in mission.states.items()}
         self._checks: dict[str, tuple[_Entry, ...]] = {}
+        self._plain: dict[str, tuple[_Entry, ...]] = {}  # states whose checks are plain guards
         self._configs: dict[str, tuple[tuple[str, ...], frozenset[str]]] = {}
         self._safe = mission.safe_state
         self._safe_region = frozenset(
@@ -200,6 +204,38 @@ class Interpreter:
     def tick(self, t: float, signals: Mapping[str, Any], events: Sequence[str] = ()
              ) -> TickResult:
         """Advance to time ``t`` with this tick's signals and external events."""
+        if (not events and not self._emitted and not self._dirty and not self._published
+                and self._finished is None and self._running is None and self._leaf):
+            # The fast path: most ticks of a mission fire nothing and have no events.
+            self._t = t
+            self._tick_no += 1
+            table = self._table
+            if signals is not table:
+                table.update(signals)
+            table["t"] = t
+            table["state.time_s"] = t - self._entered[self._leaf]
+            checks = self._plain.get(self._leaf)
+            if checks is not None and not self._fault_keys:
+                # Only plain guards in this state (no events, timers, holds): check them here.
+                env = self._env
+                try:
+                    for e in checks:
+                        if e.guard(env):  # type: ignore[misc]
+                            break
+                    else:
+                        return _tuple_new(TickResult, (t, self._active, _EMPTY, (), (), (), (),
+                                                       (), None))
+                except Exception:  # noqa: S110 - the full scan below reports it
+                    pass
+            entry = self._scan(t)
+            if entry is None and self._outcome is None and not self._dirty_records():
+                return _tuple_new(TickResult, (t, self._active, _EMPTY, (), (), (), (), (),
+                                               None))
+            if entry is not None:
+                self._fire(entry, t)
+            self._chain(t, fired=1 if entry is not None else 0)
+            commands = self._step_behavior(t) if self._finished is None else _EMPTY
+            return self._end_tick(t, commands)
         if not self._started:
             raise RuntimeError("call start() before tick()")
         self._begin(t, signals, events)
@@ -208,9 +244,17 @@ class Interpreter:
             return self._result(t, _EMPTY, unhandled=tuple(events))
         self._chain(t)
         commands = self._step_behavior(t) if self._finished is None else _EMPTY
-        unhandled = tuple(self._pending)
-        self._pending.clear()
-        return self._result(t, commands, unhandled=unhandled)
+        return self._end_tick(t, commands)
+
+    def _end_tick(self, t: float, commands: Mapping[str, Any]) -> TickResult:
+        if self._pending:
+            unhandled = tuple(self._pending)
+            self._pending.clear()
+            return self._result(t, commands, unhandled=unhandled)
+        return self._result(t, commands)
+
+    def _dirty_records(self) -> bool:
+        return bool(self._transitions or self._outcomes or self._faults or self._logs)
 
     def stop(self, t: float) -> TickResult:
         """Shut down: stop the running behavior (reason SHUTDOWN). The mission stays where it
@@ -236,26 +280,29 @@ class Interpreter:
             self._emitted.clear()
         if events:
             self._pending.extend(events)
-        self._transitions.clear()
-        self._outcomes.clear()
-        self._faults.clear()
-        self._logs.clear()
+        if self._dirty:
+            self._transitions.clear()
+            self._outcomes.clear()
+            self._faults.clear()
+            self._logs.clear()
+            self._dirty = False
 
     def _result(self, t: float, commands: Mapping[str, Any],
                 unhandled: tuple[str, ...] = ()) -> TickResult:
-        return TickResult(
-            t=t, active=self._active, commands=commands,
-            transitions=tuple(self._transitions) if self._transitions else (),
-            outcomes=tuple(self._outcomes) if self._outcomes else (),
-            unhandled_events=unhandled,
-            faults=tuple(self._faults) if self._faults else (),
-            logs=tuple(self._logs) if self._logs else (),
-            finished=self._finished,
-        )
+        if not (self._transitions or self._outcomes or self._faults or self._logs):
+            return TickResult(t, self._active, commands, (), (), unhandled, (), (),
+                              self._finished)
+        self._dirty = True
+        return TickResult(t, self._active, commands, tuple(self._transitions),
+                          tuple(self._outcomes), unhandled, tuple(self._faults),
+                          tuple(self._logs), self._finished)
 
-    def _chain(self, t: float) -> None:
-        """Fire enabled transitions until none is, at most ``max_chain`` of them."""
-        fired = 0
+    def _chain(self, t: float, fired: int = 0) -> None:
+        """Fire enabled transitions until none is, at most ``max_chain`` of them in the tick
+        (``fired`` already fired)."""
+        if fired >= self.max_chain:
+            self._runaway(t)
+            return
         while self._finished is None:
             entry = self._scan(t)
             if entry is not None:
@@ -314,6 +361,13 @@ class Interpreter:
         for e in checks:
             kind = e.kind
             if kind == _WHEN:
+                if e.hold_s is None and not self._fault_keys:
+                    try:  # the common case, inline: a plain guard that evaluates
+                        if e.guard(env):  # type: ignore[misc]
+                            return e
+                        continue
+                    except Exception:  # noqa: S110 - _guard below reports it
+                        pass
                 if self._guard(e, env, t):
                     return e
             elif kind == _AFTER:
@@ -631,6 +685,8 @@ class Interpreter:
         for name in chain:
             entries.extend(self._own[name])
         checks = self._checks[leaf] = tuple(entries)
+        if all(e.kind == _WHEN and e.hold_s is None for e in checks):
+            self._plain[leaf] = checks
         return checks
 
 
