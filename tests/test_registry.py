@@ -141,3 +141,34 @@ def test_builtins_come_through_entry_points() -> None:
     assert entry is not None and entry.package == "missionlang"
     assert entry.target == "missionlang_behaviors.wait:Wait"
     assert behaviors().get("wait").name == "wait"
+
+
+def test_register_refuses_common_declaration_mistakes() -> None:
+    class StringOutcomes(Tmp):
+        name = "string_outcomes"
+        success_outcomes = ("done")  # type: ignore[assignment]  # a string, not a tuple
+
+    class RunningOutcome(Tmp):
+        name = "running_outcome"
+        success_outcomes = ("running",)
+
+    class OddOutcomes(Tmp):
+        name = "odd_outcomes"
+        failure_outcomes = 3  # type: ignore[assignment]
+
+    reg = behaviors()
+    with pytest.raises(RegistryError, match="must be a tuple"):
+        reg.register(StringOutcomes)
+    with pytest.raises(RegistryError, match="'running' is not an outcome"):
+        reg.register(RunningOutcome)
+    with pytest.raises(RegistryError, match="must be a tuple"):
+        reg.register(OddOutcomes)
+
+
+def test_register_does_not_silently_shadow_an_installed_plugin() -> None:
+    class Impostor(Tmp):
+        name = "wait"
+
+    with pytest.raises(RegistryError, match="already registered"):
+        behaviors().register(Impostor)
+    assert behaviors().get("wait").__name__ == "Wait"

@@ -135,7 +135,7 @@ class Run:
         return self.interp.leaf
 
     def trace(self) -> list[tuple[float, str, str, str]]:
-        return [(round(r.t, 3), tr.source, tr.target, tr.trigger)
+        return [(round(tr.t, 3), tr.source, tr.target, tr.trigger)
                 for r in self.results for tr in r.transitions]
 
 
@@ -194,7 +194,7 @@ def test_s2_start_enters_initial_children_and_chains(registry: Registry[type[Beh
             behavior: script
     """, registry)
     start = run.results[0]
-    assert start.logs == ("outer", "inner")
+    assert start.logs == (("outer", "outer"), ("outer.inner", "inner"))
     assert start.active == ("outer", "outer.second")
     assert [tr.target for tr in start.transitions] == ["outer.second"]
     assert LIFECYCLE == [("outer.second", "start", "")]
@@ -310,7 +310,7 @@ def test_s7_after_counts_time_in_the_holding_state(registry: Registry[type[Behav
     run.until(9)
     assert run.leaf.startswith("outer.")
     run.tick()
-    assert run.leaf == "timed_out" and run.results[-1].t == pytest.approx(1.0)
+    assert run.leaf == "timed_out" and run.k == 10
     assert [t for t, *_ in run.trace()][:2] == [0.3, 0.6]
 
 
@@ -329,7 +329,7 @@ def test_s8_for_needs_the_guard_held_at_every_tick(registry: Registry[type[Behav
     run.until(9, **{"pose.z": 2.0})  # held again from 0.5
     assert run.leaf == "a"
     run.tick()
-    assert run.leaf == "b" and run.results[-1].t == pytest.approx(1.0)
+    assert run.leaf == "b" and run.k == 10
 
 
 # ---------------------------------------------------------------------------------- S9
@@ -360,10 +360,11 @@ def test_s9_exit_inner_to_outer_then_do_then_enter_outer_to_inner(
             behavior: script
     """, registry)
     result = run.tick("go")  # a self-transition leaves and re-enters q, not p
-    assert result.logs == ("exit q",)
+    assert [text for _, text in result.logs] == ["exit q"]
     assert [call for _, call, _ in LIFECYCLE] == ["start", "stop", "start"]
     result = run.tick(**{"pose.z": 2.0})
-    assert result.logs == ("exit q", "exit p", "do", "enter r", "enter s")
+    assert result.logs == (("p.q", "exit q"), ("p", "exit p"), ("p.q", "do"), ("r", "enter r"),
+                           ("r.s", "enter s"))
     assert LIFECYCLE[-2:] == [("?", "stop", "preempted"), ("r.s", "start", "")]
     assert run.interp.active == ("r", "r.s")
 
@@ -644,7 +645,7 @@ def test_s19_emit_is_delivered_next_tick(registry: Registry[type[Behavior]]) -> 
       c: {}
     """, registry)
     result = run.tick("go")
-    assert run.leaf == "b" and result.logs == ("went",)
+    assert run.leaf == "b" and result.logs == (("a", "went"),)
     run.tick()
     assert run.leaf == "c"
 
@@ -672,4 +673,4 @@ def test_s20_guards_read_observations_published_signals_and_time(
     run.until(6)  # b entered at 0.4; state.time_s is measured from there
     assert run.leaf == "b"
     run.tick()
-    assert run.leaf == "c" and run.results[-1].t == pytest.approx(0.7)
+    assert run.leaf == "c" and run.k == 7

@@ -2,9 +2,9 @@
 
 A behavior declares its name, the JSON Schema of its params (with units, ranges, defaults and a
 doc line each), its success and failure outcomes (``error`` is always possible), the signals it
-reads and the signals it publishes. At run time the interpreter calls ``start(ctx, params)`` once,
-``step(ctx, t)`` every tick until it returns an outcome, and ``stop(reason)`` on every exit,
-preemption included. Time always comes in as an argument: a behavior never reads a clock.
+reads and the signals it publishes. At run time the interpreter calls ``start(ctx, params, t)``
+once, ``step(ctx, t)`` every tick until it returns an outcome, and ``stop(reason)`` on every
+exit, preemption included. Time always comes in as an argument: a behavior never reads a clock.
 
 This module is part of the language core (the compiler reads the declarations); it imports only
 ``signals`` and ``units`` and nothing of the interpreter.
@@ -72,7 +72,8 @@ class Behavior(ABC):
 
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
-    params_schema: ClassVar[Mapping[str, Any]] = {"type": "object", "properties": {}}
+    params_schema: ClassVar[Mapping[str, Any]] = {
+        "type": "object", "additionalProperties": False, "properties": {}}
     success_outcomes: ClassVar[tuple[str, ...]] = ()
     failure_outcomes: ClassVar[tuple[str, ...]] = ()
     reads: ClassVar[tuple[str, ...]] = ()

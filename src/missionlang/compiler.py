@@ -632,7 +632,8 @@ class _Compiler:
                 node.children = self.build_states(unit, data["states"], (*path, short, "states"),
                                                   qname, stack)
                 node.initial = self.child_ref(node, data["initial"], (*node.path, "initial"))
-            elif "use" in data and not unit.is_broken((*spath, "with")):
+            elif "use" in data and not unit.is_broken((*spath, "use")) and \
+                    not unit.is_broken((*spath, "with")):
                 self.build_use(node, stack)
         return names
 

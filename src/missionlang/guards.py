@@ -821,6 +821,11 @@ def _constant(value: object) -> _Fn:
 
 
 def _read_signal(name: str) -> _Fn:
+    if name == "t":
+        return _read_time
+    if name == "state.time_s":
+        return _read_time_in_state
+
     def run(env: Any) -> object:
         try:
             return env.signals[name]
@@ -828,6 +833,22 @@ def _read_signal(name: str) -> _Fn:
             raise SignalMissing(name) from None
 
     return run
+
+
+def _read_time(env: Any) -> object:
+    # The interpreter keeps the clock on the env, not in the signal table, so a tick does not
+    # have to copy the adapter's signals; a plain env falls back to its table.
+    try:
+        return env.t
+    except AttributeError:
+        return env.signals["t"]
+
+
+def _read_time_in_state(env: Any) -> object:
+    try:
+        return env.t - env.entered
+    except AttributeError:
+        return env.signals["state.time_s"]
 
 
 def _binary(fn: Callable[[Any, Any], Any], left: _Typed, right: _Typed) -> _Fn:
@@ -853,6 +874,7 @@ def _binary(fn: Callable[[Any, Any], Any], left: _Typed, right: _Typed) -> _Fn:
     return run
 
 
+_CLOCK = frozenset({"t", "state.time_s"})  # read from the env, not the signal table
 _FLIPPED = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}
 
 
@@ -1192,9 +1214,9 @@ class _Checker:
             value = bool(fn(left.const, right.const))
             return _Typed(_BOOL, fn=_constant(value), const=value)
         # The commonest guard, 'signal OP constant', gets one closure instead of three.
-        if isinstance(node.left, Name) and right.is_const:
+        if isinstance(node.left, Name) and right.is_const and node.left.name not in _CLOCK:
             return _Typed(_BOOL, fn=_compare_signal(node.left.name, node.op, right.const))
-        if isinstance(node.right, Name) and left.is_const:
+        if isinstance(node.right, Name) and left.is_const and node.right.name not in _CLOCK:
             return _Typed(_BOOL, fn=_compare_signal(node.right.name, _FLIPPED[node.op],
                                                     left.const))
         return _Typed(_BOOL, fn=_binary(fn, left, right))

@@ -18,6 +18,7 @@ import math
 import traceback
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, NamedTuple
 
 from missionlang import ir
@@ -27,8 +28,7 @@ from missionlang.registry import Registry, behaviors
 MAX_CHAIN = 32  # transitions in one tick before the mission is declared to be looping
 
 
-@dataclass(frozen=True)
-class Fault:
+class Fault(NamedTuple):
     """A plugin or guard that misbehaved; the mission carried on (usually via ``error``)."""
 
     t: float
@@ -38,8 +38,9 @@ class Fault:
     detail: str = ""  # the traceback, when there is one
 
 
-@dataclass(frozen=True)
-class TransitionRecord:
+class TransitionRecord(NamedTuple):
+    """One transition that fired (a tuple: one is made per transition, so it must be cheap)."""
+
     t: float
     source: str  # the innermost active state before
     target: str  # the innermost active state after
@@ -52,16 +53,16 @@ class TransitionRecord:
 
 
 class TickResult(NamedTuple):
-    """What one tick did. A tuple, not a dataclass: one is made per tick, so it must be cheap."""
+    """What one tick did (the caller knows when: it passed ``t``). A tuple, not a dataclass:
+    one is made per tick, so it must be cheap; a quiet tick returns a shared one."""
 
-    t: float
     active: tuple[str, ...]  # the active configuration, outermost first
     commands: Mapping[str, Any]
     transitions: tuple[TransitionRecord, ...] = ()
     outcomes: tuple[tuple[str, str], ...] = ()  # (state, outcome) produced this tick
     unhandled_events: tuple[str, ...] = ()
     faults: tuple[Fault, ...] = ()
-    logs: tuple[str, ...] = ()
+    logs: tuple[tuple[str, str], ...] = ()  # (state that ran the log action, text)
     finished: ir.FinalKind | None = None
 
     @property
@@ -70,7 +71,6 @@ class TickResult(NamedTuple):
 
 
 _EMPTY: Mapping[str, Any] = ir.EMPTY
-_tuple_new = tuple.__new__
 
 # Entry kinds, as small ints: the scan in tick() is the hot loop.
 _EVENT, _OUTCOME, _WHEN, _AFTER = 0, 1, 2, 3
@@ -108,13 +108,17 @@ class _Context:
 
 
 class _Env:
-    """What a guard sees; one object, updated in place, so a tick allocates nothing for it."""
+    """What a guard sees; one object, updated in place, so a tick allocates nothing for it.
+    ``t`` and ``entered`` (when the innermost active state was entered) back the signals ``t``
+    and ``state.time_s``, so the adapter's table is read as it is, never copied."""
 
-    __slots__ = ("signals", "active_states")
+    __slots__ = ("signals", "active_states", "t", "entered")
 
     def __init__(self, signals: Mapping[str, Any]):
         self.signals = signals
         self.active_states: frozenset[str] = frozenset()
+        self.t = 0.0
+        self.entered = 0.0
 
 
 class _Running:
@@ -160,15 +164,25 @@ class Interpreter:
         self._transitions: list[TransitionRecord] = []
         self._outcomes: list[tuple[str, str]] = []
         self._faults: list[Fault] = []
-        self._logs: list[str] = []
+        self._logs: list[tuple[str, str]] = []
         self._dirty = False
+        self._quiet = False  # set after each tick: may the next one take the fast path?
         self._fault_keys: set[tuple[str, str]] = set()
         self._classes: dict[str, type[Behavior]] = {}
         self._interrupts = tuple(self._interrupt_entry(i) for i in mission.interrupts)
         self._own = {name: tuple(self._transition_entry(t) for t in s.transitions)
                      for name, s in mission.states.items()}
         self._checks: dict[str, tuple[_Entry, ...]] = {}
-        self._plain: dict[str, tuple[_Entry, ...]] = {}  # states whose checks are plain guards
+        self._retry_ids = {n: tuple(t.id for t in st.transitions if t.retry is not None)
+                           for n, st in mission.states.items()}
+        self._hold_ids = {n: tuple(t.id for t in st.transitions
+                                   if t.guard is not None and t.guard.hold_s is not None)
+                          for n, st in mission.states.items()}
+        # states whose checks are all plain guards, and those guards (the fast path's)
+        self._plain: dict[str, tuple[Callable[[Any], bool], ...]] = {}
+        self._fast_guards: tuple[Callable[[Any], bool], ...] | None = None
+        self._quiet_results: dict[str, TickResult] = {}
+        self._quiet_result = TickResult((), _EMPTY)
         self._configs: dict[str, tuple[tuple[str, ...], frozenset[str]]] = {}
         self._safe = mission.safe_state
         self._safe_region = frozenset(
@@ -191,51 +205,38 @@ class Interpreter:
     def time_in_state(self, state: str, t: float) -> float:
         return t - self._entered[state]
 
-    def start(self, t: float, signals: Mapping[str, Any] | None = None) -> TickResult:
-        """Enter the initial state (and its initial children) at time ``t``."""
+    def start(self, t: float, signals: Mapping[str, Any] | None = None,
+              events: Sequence[str] = ()) -> TickResult:
+        """Enter the initial state (and its initial children) at time ``t``; ``events`` due at
+        ``t`` are pending for the transitions that can fire at once."""
         if self._started:
             raise RuntimeError("the interpreter has already started")
         self._started = True
-        self._begin(t, signals or {}, ())
+        self._begin(t, signals or {}, events)
         self._enter_path(None, self.mission.initial, t)
         self._chain(t)
-        return self._result(t, _EMPTY)
+        return self._end_tick(t, _EMPTY)
 
     def tick(self, t: float, signals: Mapping[str, Any], events: Sequence[str] = ()
              ) -> TickResult:
         """Advance to time ``t`` with this tick's signals and external events."""
-        if (not events and not self._emitted and not self._dirty and not self._published
-                and self._finished is None and self._running is None and self._leaf):
-            # The fast path: most ticks of a mission fire nothing and have no events.
-            self._t = t
-            self._tick_no += 1
-            table = self._table
-            if signals is not table:
-                table.update(signals)
-            table["t"] = t
-            table["state.time_s"] = t - self._entered[self._leaf]
-            checks = self._plain.get(self._leaf)
-            if checks is not None and not self._fault_keys:
-                # Only plain guards in this state (no events, timers, holds): check them here.
+        if self._quiet and not events:
+            # The fast path: most ticks of a mission have no events and fire nothing. When the
+            # innermost state has only plain guards, check them here and, if none holds, return
+            # the shared quiet result. Anything else takes the full path below.
+            guards = self._fast_guards
+            if guards is not None:
                 env = self._env
+                env.signals = signals
+                env.t = t
                 try:
-                    for e in checks:
-                        if e.guard(env):  # type: ignore[misc]
+                    for guard in guards:
+                        if guard(env):
                             break
                     else:
-                        return _tuple_new(TickResult, (t, self._active, _EMPTY, (), (), (), (),
-                                                       (), None))
-                except Exception:  # noqa: S110 - the full scan below reports it
+                        return self._quiet_result
+                except Exception:  # noqa: S110 - the full path evaluates it again and reports
                     pass
-            entry = self._scan(t)
-            if entry is None and self._outcome is None and not self._dirty_records():
-                return _tuple_new(TickResult, (t, self._active, _EMPTY, (), (), (), (), (),
-                                               None))
-            if entry is not None:
-                self._fire(entry, t)
-            self._chain(t, fired=1 if entry is not None else 0)
-            commands = self._step_behavior(t) if self._finished is None else _EMPTY
-            return self._end_tick(t, commands)
         if not self._started:
             raise RuntimeError("call start() before tick()")
         self._begin(t, signals, events)
@@ -259,7 +260,7 @@ class Interpreter:
     def stop(self, t: float) -> TickResult:
         """Shut down: stop the running behavior (reason SHUTDOWN). The mission stays where it
         is; nothing else runs."""
-        self._begin(t, self._table, ())
+        self._begin(t, self._env.signals, ())
         self._stop_behavior(StopReason.SHUTDOWN, t)
         return self._result(t, _EMPTY)
 
@@ -267,14 +268,17 @@ class Interpreter:
     def _begin(self, t: float, signals: Mapping[str, Any], events: Sequence[str]) -> None:
         self._t = t
         self._tick_no += 1
-        table = self._table
-        if signals is not table:
-            table.update(signals)
-        if self._published:
+        env = self._env
+        env.t = t
+        if self._published:  # behaviors' signals join the adapter's in a table of our own
+            table = self._table
+            if signals is not table:
+                table.clear()
+                table.update(signals)
             table.update(self._published)
-        table["t"] = t
-        if self._leaf:
-            table["state.time_s"] = t - self._entered[self._leaf]
+            env.signals = table
+        else:
+            env.signals = signals
         if self._emitted:
             self._pending.extend(self._emitted)
             self._emitted.clear()
@@ -289,11 +293,25 @@ class Interpreter:
 
     def _result(self, t: float, commands: Mapping[str, Any],
                 unhandled: tuple[str, ...] = ()) -> TickResult:
-        if not (self._transitions or self._outcomes or self._faults or self._logs):
-            return TickResult(t, self._active, commands, (), (), unhandled, (), (),
-                              self._finished)
+        # Whether the next tick may take the fast path: nothing queued, no behavior running,
+        # nothing to merge into the signal table, nothing recorded to clear.
+        records = self._transitions or self._outcomes or self._faults or self._logs
+        self._quiet = not (records or self._emitted or self._published or self._running
+                           or self._finished is not None or not self._leaf or self._fault_keys)
+        if self._quiet:
+            plain = self._plain.get(self._leaf)
+            if plain is None and self._leaf not in self._checks:
+                self._checks_for(self._leaf)
+                plain = self._plain.get(self._leaf)
+            self._fast_guards = plain
+            quiet = self._quiet_results.get(self._leaf)
+            if quiet is None:
+                quiet = self._quiet_results[self._leaf] = TickResult(self._active, _EMPTY)
+            self._quiet_result = quiet
+        if not records:
+            return TickResult(self._active, commands, (), (), unhandled, (), (), self._finished)
         self._dirty = True
-        return TickResult(t, self._active, commands, tuple(self._transitions),
+        return TickResult(self._active, commands, tuple(self._transitions),
                           tuple(self._outcomes), unhandled, tuple(self._faults),
                           tuple(self._logs), self._finished)
 
@@ -340,6 +358,8 @@ class Interpreter:
             return
         self._to_safe(t, "fault", message)
         for _ in range(self.max_chain):  # the safe state gets one bounded chain of its own
+            if self._finished is not None:
+                return
             entry = self._scan(t)
             if entry is None:
                 self._outcome = None
@@ -436,7 +456,8 @@ class Interpreter:
                  outcome: str | None = None) -> None:
         source = self._leaf
         if self._safe is None or source in self._safe_region:
-            self._logs.append(f"{reason}: no safe state to go to; the mission ends in failure")
+            self._logs.append((source, f"{reason}: no safe state to go to; the mission ends in "
+                                       "failure"))
             self._stop_behavior(StopReason.FAULT, t)
             self._finish(ir.FinalKind.FAILURE)
             self._transitions.append(TransitionRecord(t, source, source, trigger, trigger,
@@ -458,7 +479,7 @@ class Interpreter:
             if name == domain:
                 break
             self._exit(name, t, keep)
-        self._run_actions(actions, t, self._leaf)
+        self._run_actions(actions, t, owner)  # "do" runs on behalf of the source
         self._enter_path(domain, target, t)
 
     def _exit(self, name: str, t: float, keep: str | None) -> None:
@@ -467,9 +488,10 @@ class Interpreter:
             self._stop_behavior(StopReason.PREEMPTED, t)
         state = self._states[name]
         self._run_actions(state.exit, t, name)
-        for tr in state.transitions:  # retry counters count consecutive firings of their edge
-            if tr.retry is not None and tr.id != keep:
-                self._retries.pop(tr.id, None)
+        if self._retries:
+            for tid in self._retry_ids[name]:  # counters count consecutive firings of an edge
+                if tid != keep:
+                    self._retries.pop(tid, None)
         self._entered.pop(name, None)
         if self._outcome is not None and self._outcome[0] == name:
             self._outcome = None
@@ -497,8 +519,9 @@ class Interpreter:
         state = self._states[name]
         self._entered[name] = t
         self._set_leaf(name)
-        for tr in state.transitions:
-            self._timers.pop(tr.id, None)
+        if self._timers:
+            for tid in self._hold_ids[name]:
+                self._timers.pop(tid, None)
         self._run_actions(state.enter, t, name)
         if state.kind is ir.StateKind.FINAL:
             if state.parent is None:
@@ -516,6 +539,7 @@ class Interpreter:
         if name is None:
             self._leaf, self._active = "", ()
             self._env.active_states = frozenset()
+            self._env.entered = self._t
             return
         config = self._configs.get(name)
         if config is None:
@@ -523,11 +547,13 @@ class Interpreter:
             config = self._configs[name] = (active, frozenset(active))
         self._leaf = name
         self._active, self._env.active_states = config
-        self._table["state.time_s"] = self._t - self._entered.get(name, self._t)
+        self._env.entered = self._entered.get(name, self._t)
 
     def _finish(self, kind: ir.FinalKind) -> None:
         self._finished = kind
         self._outcome = None
+        # Ending on a fault (a runaway chain) can leave a behavior started: stop it (S18).
+        self._stop_behavior(StopReason.FAULT, self._t)
 
     # ------------------------------------------------------------------ behaviors
     def _behavior_class(self, name: str) -> type[Behavior]:
@@ -546,7 +572,7 @@ class Interpreter:
                         f"created: {type(exc).__name__}: {exc}", traceback.format_exc())
             self._error(state.name)
             return
-        context = _Context(self._table, state.name)
+        context = _Context(MappingProxyType(self._env.signals), state.name)
         context.t = t
         running = _Running(state.name, instance, cls, context)
         self._running = running
@@ -578,6 +604,9 @@ class Interpreter:
         if running is None or running.state != self._leaf:
             return _EMPTY
         running.context.t = t
+        if running.context.signals is not self._env.signals:
+            # read-only: a behavior must not change what the adapter observed
+            running.context.signals = MappingProxyType(self._env.signals)
         name = running.cls.name
         state = running.state
         try:
@@ -631,7 +660,7 @@ class Interpreter:
     def _run_actions(self, actions: tuple[ir.Action, ...], t: float, state: str) -> None:
         for action in actions:
             if action.name == "log":
-                self._logs.append(str(action.args))
+                self._logs.append((state, str(action.args)))
             elif action.name == "emit":
                 self._emitted.append(str(action.args))
             else:
@@ -645,7 +674,7 @@ class Interpreter:
             run = getattr(spec, "run", None)
             if run is None:
                 raise RuntimeError(f"action '{action.name}' has no run function")
-            run(_Context(self._table, state), action.args)
+            run(_Context(MappingProxyType(self._env.signals), state), action.args)
         except Exception as exc:
             self._fault(t, state, "action", f"action '{action.name}' failed: "
                         f"{type(exc).__name__}: {exc}", traceback.format_exc())
@@ -686,7 +715,7 @@ class Interpreter:
             entries.extend(self._own[name])
         checks = self._checks[leaf] = tuple(entries)
         if all(e.kind == _WHEN and e.hold_s is None for e in checks):
-            self._plain[leaf] = checks
+            self._plain[leaf] = tuple(e.guard for e in checks)  # type: ignore[misc]
         return checks
 
 

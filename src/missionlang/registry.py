@@ -10,7 +10,7 @@ directly (tests, notebooks). Imports only the behavior contract and diagnostics 
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from importlib import metadata
 from typing import Any, Generic, TypeVar
@@ -119,7 +119,8 @@ class Registry(Generic[T]):
         problem = self._check(obj)
         if problem:
             raise RegistryError(f"{self.kind} '{key}' is not valid: {problem}")
-        if not replace and key in self._loaded:
+        self._discover()
+        if not replace and (key in self._loaded or key in self._entries):
             raise RegistryError(f"{self.kind} '{key}' is already registered",
                                 hint="pass replace=True to override it")
         self._loaded[key] = obj
@@ -144,8 +145,17 @@ def _check_behavior_class(obj: Any) -> str | None:
         return "it is not a subclass of missionlang.behavior.Behavior"
     if not obj.name or not obj.name.isidentifier():
         return "its 'name' must be a non-empty identifier"
-    if not isinstance(obj.params_schema, dict) or obj.params_schema.get("type") != "object":
+    if not isinstance(obj.params_schema, Mapping) or obj.params_schema.get("type") != "object":
         return "its params_schema must be a JSON Schema of type 'object'"
+    for attr in ("success_outcomes", "failure_outcomes", "reads", "publishes"):
+        value = getattr(obj, attr)
+        if not isinstance(value, tuple):  # ("done") is a string, not a tuple of one outcome
+            return f"its '{attr}' must be a tuple, got {type(value).__name__}"
+    names = (*obj.success_outcomes, *obj.failure_outcomes)
+    if not all(isinstance(n, str) and n.isidentifier() for n in names):
+        return "its outcomes must be identifiers"
+    if "running" in names:
+        return "'running' is not an outcome (return Status.RUNNING while working)"
     overlap = set(obj.success_outcomes) & set(obj.failure_outcomes)
     if overlap:
         return f"outcomes {sorted(overlap)} are declared both as success and as failure"

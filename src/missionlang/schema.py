@@ -11,7 +11,7 @@ from __future__ import annotations
 import copy
 import json
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from functools import cache
 from importlib import resources
 from typing import Any
@@ -169,13 +169,45 @@ def validate_data(data: object, source: SourceMap) -> list[Diagnostic]:
     return problems
 
 
-def _drop_knock_on(problems: list[Diagnostic]) -> list[Diagnostic]:
+def validate_against(schema: Mapping[str, Any], data: object, source: SourceMap
+                     ) -> list[Diagnostic]:
+    """Every problem of ``data`` against another of missionlang's schemas (scenarios, worlds),
+    with the same readable translation as missions."""
+    from jsonschema import Draft202012Validator
+
+    problems: list[Diagnostic] = []
+    seen: set[tuple[tuple[Any, ...], str]] = set()
+    for error in Draft202012Validator(dict(schema)).iter_errors(data):
+        path = tuple(error.absolute_path)
+        if error.validator == "oneOf" and len(path) == 2 and path[0] == "timeline":
+            found = [source.diagnostic(path, "ML204", "a timeline step has either 'event' or "
+                                       "'set' (not both, not neither)",
+                                       hint="e.g. '- {at: 12 s, event: pick}' or "
+                                       "'- {at: 12 s, set: {battery.percent: 20}}'")]
+        elif error.validator == "oneOf" and len(path) == 2 and path[0] == "expect":
+            found = [source.diagnostic(path, "ML204", "an expectation checks exactly one of "
+                                       "state, final, final_state or signal (with min or max)",
+                                       hint="e.g. '- {state: hovering, within: [1 s, 3 s]}' "
+                                       "or '- {final: success}'")]
+        else:
+            found = list(_translate(error, source))
+        for d in found:
+            if (d.path, d.message) not in seen:
+                seen.add((d.path, d.message))
+                problems.append(d)
+    problems = _drop_knock_on(problems, sorted(_schema_keys(schema)))
+    problems.sort(key=lambda d: (d.line, d.column, d.message))
+    return problems
+
+
+def _drop_knock_on(problems: list[Diagnostic], keys: Sequence[str] | None = None
+                   ) -> list[Diagnostic]:
     """A misspelt key (``stats:`` for ``states:``) also makes the real key "missing"; report
     the misspelling only."""
     misspelt: dict[tuple[Any, ...], set[str]] = {}
     for d in problems:
         if d.code == "ML201" and d.path:
-            close = set(did_you_mean(str(d.path[-1]), _ALL_KEYS))
+            close = set(did_you_mean(str(d.path[-1]), keys or _ALL_KEYS))
             if str(d.path[-1]) in SYNONYMS:
                 close.add(SYNONYMS[str(d.path[-1])])
             misspelt.setdefault(d.path[:-1], set()).update(close)
@@ -190,9 +222,9 @@ def _drop_knock_on(problems: list[Diagnostic]) -> list[Diagnostic]:
     return out
 
 
-def _schema_keys() -> set[str]:
+def _schema_keys(schema: Mapping[str, Any] | None = None) -> set[str]:
     keys: set[str] = set()
-    stack: list[Any] = [mission_schema()]
+    stack: list[Any] = [schema if schema is not None else mission_schema()]
     while stack:
         node = stack.pop()
         if isinstance(node, dict):

@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from missionlang import __version__
-from missionlang.cli import schema_cmd, validate_cmd
+from missionlang.cli import behaviors_cmd, run_cmd, schema_cmd, test_cmd, validate_cmd
 
 app = typer.Typer(
     name="missionlang",
@@ -34,6 +34,9 @@ def _root(
 
 validate_cmd.register(app)
 schema_cmd.register(app)
+run_cmd.register(app)
+behaviors_cmd.register(app)
+test_cmd.register(app)
 
 
 INTERNAL_ERROR = 3

@@ -1,0 +1,115 @@
+"""The adapter interface: how the runner talks to a platform (a simulation, a log, hardware).
+
+An adapter is small on purpose (docs/adapters.md). It says what it publishes (``signals()``, a
+signal catalogue: the standard one or a subset of it, plus its own), what it accepts
+(``capabilities()``: the command names it understands), and then, once per tick,
+``observe(t)`` brings the platform to mission time ``t`` (a simulation integrates up to ``t``
+with the last commands; hardware reads its latest sensor values) and returns SI signal values,
+and ``command(t, commands)`` hands it what the active behavior asked for. ``close()`` ends it.
+``poll_events(t)`` lets a platform raise events of its own (an RC switch, a button, a recorded
+event on replay); the default raises none.
+
+Imports only the signal declarations; must not import the interpreter, runner or CLI.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Collection, Mapping, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import Any, ClassVar
+
+from missionlang.signals import SignalCatalogue
+
+__all__ = ["Adapter", "AdapterError", "CommandRejected", "INTERPRETER_SIGNALS",
+           "check_adapter_class"]
+
+# Signals the interpreter itself sets every tick; an adapter never publishes them.
+INTERPRETER_SIGNALS: frozenset[str] = frozenset({"t", "state.time_s"})
+
+
+class AdapterError(Exception):
+    """A problem a user can fix: a missing world or log file, a bad option, a replay that has
+    no data for the asked time. The CLI prints it (with the hint) instead of a traceback."""
+
+    def __init__(self, message: str, hint: str | None = None):
+        super().__init__(message)
+        self.message = message
+        self.hint = hint
+
+
+class CommandRejected(AdapterError):
+    """Raised by ``command`` when some commands of a tick were malformed; the others were
+    applied. The runner logs each problem as a fault and the run goes on."""
+
+    def __init__(self, problems: Sequence[str]):
+        super().__init__("; ".join(problems))
+        self.problems = tuple(problems)
+
+
+class Adapter(ABC):
+    """Base class of platform adapters; subclasses set ``name`` and implement the methods.
+
+    Every adapter takes the same keyword options, so the runner and the CLI can build any of
+    them the same way: ``seed`` (for any randomness), ``world`` (a world file, or for ``replay``
+    the recorded run log), ``rate_hz`` (the mission's tick rate) and ``events`` (the names of the
+    events the mission declares, for adapters that raise events of their own).
+    """
+
+    name: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+
+    def __init__(self, *, seed: int = 0, world: Path | None = None, rate_hz: float = 50.0,
+                 events: Collection[str] = ()) -> None:
+        if not (isinstance(rate_hz, (int, float)) and math.isfinite(rate_hz) and rate_hz > 0):
+            raise AdapterError(f"adapter '{self.name}': rate_hz must be a positive number, "
+                               f"got {rate_hz!r}")
+        self.seed = int(seed)
+        self.world = Path(world) if world is not None else None
+        self.rate_hz = float(rate_hz)
+        self.events = frozenset(events)
+
+    @abstractmethod
+    def signals(self) -> SignalCatalogue:
+        """The signals ``observe`` returns, with types and SI units."""
+
+    @abstractmethod
+    def capabilities(self) -> frozenset[str]:
+        """The command names ``command`` understands; the runner reports any other as a fault
+        and does not pass it on."""
+
+    @abstractmethod
+    def observe(self, t: float) -> Mapping[str, Any]:
+        """Bring the platform to mission time ``t`` (never earlier than the last call) and
+        return the signal values, in SI units."""
+
+    @abstractmethod
+    def command(self, t: float, commands: Mapping[str, Any]) -> None:
+        """Apply this tick's commands. An empty mapping means "keep doing what you were told
+        last": setpoints hold until replaced."""
+
+    def poll_events(self, t: float) -> Sequence[str]:
+        """Events the platform raises at ``t`` (delivered to the mission with the others)."""
+        return ()
+
+    def close(self) -> None:
+        """Release the platform; called once, also after a fault or Ctrl-C."""
+        return None
+
+    def __enter__(self) -> Adapter:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+
+def check_adapter_class(obj: Any) -> str | None:
+    """Why ``obj`` cannot be registered as an adapter, or None (the registry's check)."""
+    if not (isinstance(obj, type) and issubclass(obj, Adapter)):
+        return "it is not a subclass of missionlang.adapters.base.Adapter"
+    if not obj.name or not obj.name.isidentifier():
+        return "its 'name' must be a non-empty identifier"
+    return None

@@ -1,0 +1,79 @@
+"""``missionlang test SCENARIO...``: run scenario tests on the virtual clock."""
+
+from __future__ import annotations
+
+from enum import Enum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+class Format(str, Enum):
+    text = "text"
+    json = "json"
+    junit = "junit"
+
+
+def scenario_files(paths: list[Path]) -> list[Path]:
+    out: list[Path] = []
+    for p in paths:
+        if p.is_dir():
+            out.extend(sorted(f for f in p.rglob("*") if f.suffix in (".yaml", ".yml")))
+        else:
+            out.append(p)
+    return out
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("test")
+    def test(
+        paths: Annotated[list[Path], typer.Argument(help="Scenario files or folders of them.")],
+        fmt: Annotated[Format, typer.Option("--format", "-f", help="Output format.")
+                       ] = Format.text,
+        output: Annotated[Path | None, typer.Option("--output", "-o",
+                                                    help="Write the report to a file.")
+                          ] = None,
+    ) -> None:
+        """Run scenario tests: a mission, injected events and signals, expectations."""
+        import json
+
+        from missionlang.diagnostics import render_text
+        from missionlang.scenario import junit_xml, load_scenario, result_json, run_scenario
+
+        missing = [p for p in paths if not p.exists()]
+        if missing:
+            raise typer.BadParameter(f"no such file or folder: {missing[0]}", param_hint="PATHS")
+        files = scenario_files(paths)
+        if not files:
+            raise typer.BadParameter("no .yaml files found", param_hint="PATHS")
+        results = []
+        bad = 0
+        for f in files:
+            scenario, problems = load_scenario(f)
+            if scenario is None:
+                bad += 1
+                typer.echo(render_text(problems), err=True)
+                continue
+            results.append(run_scenario(scenario))
+        failed = sum(not r.passed for r in results)
+        if fmt is Format.json:
+            report = json.dumps([result_json(r) for r in results], indent=2)
+        elif fmt is Format.junit:
+            report = junit_xml(results)
+        else:
+            lines = []
+            for r in results:
+                status = "PASS" if r.passed else "FAIL"
+                lines.append(f"{status} {r.name} ({r.file}): {r.expectations} expectations, "
+                             f"{r.outcome} in '{r.final_state}' at {r.sim_time_s:g} s sim, "
+                             f"{r.wall_time_s * 1e3:.0f} ms")
+                lines.extend(f"    {failure}" for failure in r.failures)
+            lines.append(f"{len(results) - failed} passed, {failed} failed"
+                         + (f", {bad} could not be loaded" if bad else ""))
+            report = "\n".join(lines)
+        if output is not None:
+            output.write_text(report + "\n", encoding="utf-8")
+        else:
+            typer.echo(report)
+        raise typer.Exit(1 if failed or bad else 0)

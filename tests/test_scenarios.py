@@ -1,0 +1,134 @@
+"""Scenario tests: the shipped scenarios pass, failing expectations fail with a reason, bad
+scenarios are diagnosed with line and column, and `missionlang test` reports in three formats."""
+
+from __future__ import annotations
+
+import json
+import textwrap
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from missionlang.cli.app import app
+from missionlang.scenario import load_scenario, run_scenario
+
+REPO = Path(__file__).resolve().parent.parent
+SCENARIOS = sorted((REPO / "scenarios").glob("*.yaml"))
+
+
+def write(tmp_path: Path, body: str, name: str = "s.yaml") -> Path:
+    (tmp_path / "missions").mkdir(exist_ok=True)
+    for f in ("preflight.yaml", "lib/platform_checks.yaml"):
+        target = tmp_path / "missions" / f
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text((REPO / "missions" / f).read_text())
+    p = tmp_path / name
+    p.write_text("scenario: 1\nname: t\nmission: missions/preflight.yaml\n" +
+                 textwrap.dedent(body), encoding="utf-8")
+    return p
+
+
+def test_there_are_scenarios() -> None:
+    assert len(SCENARIOS) >= 3
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_shipped_scenarios_pass(path: Path) -> None:
+    scenario, problems = load_scenario(path)
+    assert scenario is not None, [d.message for d in problems]
+    result = run_scenario(scenario)
+    assert result.passed, result.failures
+    assert result.ticks > 0 and result.trace
+
+
+def test_a_wrong_expectation_fails_with_the_reason(tmp_path: Path) -> None:
+    path = write(tmp_path, """
+    timeline:
+      - {at: 5 s, event: go}
+    expect:
+      - {state: ready, within: [1 s, 2 s]}
+      - {state: settling, never: true}
+      - {final: failure}
+      - {final_state: aborted}
+      - {signal: battery.percent, min: 99.9}
+    """)
+    scenario, problems = load_scenario(path)
+    assert scenario is not None, problems
+    result = run_scenario(scenario)
+    assert not result.passed
+    assert len(result.failures) == 5
+    assert "state 'ready' is entered within [1 s, 2 s]: it was entered at 5 s" in \
+        result.failures[0]
+    assert "it was entered at 1 s" in result.failures[1]
+    assert "it ended in success" in result.failures[2]
+    assert "it ended in state 'ready'" in result.failures[3]
+    assert "it went down to" in result.failures[4]
+
+
+def test_injected_values_hold_until_their_end(tmp_path: Path) -> None:
+    path = write(tmp_path, """
+    until: 20 s
+    signals: {autopilot.sdk_mode: false}
+    timeline:
+      - {at: 2 s, set: {autopilot.sdk_mode: true}, until: 2.5 s}
+      - {at: 4 s, set: {autopilot.sdk_mode: null}}
+    expect:
+      - {state: settling, within: [5 s, 5.1 s]}
+    """)
+    scenario, problems = load_scenario(path)
+    assert scenario is not None, problems
+    result = run_scenario(scenario)
+    assert result.passed, result.failures  # 0.5 s of SDK mode is not the 1 s the mission wants
+
+
+@pytest.mark.parametrize(("body", "code", "line", "column"), [
+    ("expect:\n  - {state: redy}\n", "ML300", 5, 13),
+    ("timeline:\n  - {at: 1 s, event: goo}\nexpect:\n  - {final: success}\n", "ML304", 5, 22),
+    ("timeline:\n  - {at: 1 s, set: {battery.prcent: 1}}\nexpect:\n  - {final: success}\n",
+     "ML401", 5, 21),
+    ("expect:\n  - {final: sucess}\n", "ML203", 5, 13),
+    ("expect:\n  - {state: ready, final: success}\n", "ML204", 5, 5),
+    ("until: 5 parsecs\nexpect:\n  - {final: success}\n", "ML306", 4, 8),
+    ("expect: []\n", "ML203", 4, 9),
+    ("expectations: []\n", "ML201", 4, 1),
+])
+def test_bad_scenarios_are_diagnosed(tmp_path: Path, body: str, code: str, line: int,
+                                     column: int) -> None:
+    scenario, problems = load_scenario(write(tmp_path, body))
+    assert scenario is None
+    assert (problems[0].code, problems[0].line, problems[0].column) == (code, line, column)
+
+
+def test_a_scenario_whose_mission_is_broken_reports_the_mission(tmp_path: Path) -> None:
+    path = write(tmp_path, "params: {settle: 2 m}\nexpect:\n  - {final: success}\n")
+    scenario, problems = load_scenario(path)
+    assert scenario is None
+    assert (problems[0].code, problems[0].line, problems[0].column) == ("ML306", 4, 18)
+    assert problems[0].message.startswith("param 'settle': expected a duration")
+
+
+def test_cli_formats_and_exit_codes(tmp_path: Path, runner: CliRunner) -> None:
+    good = str(SCENARIOS[0])
+    bad = write(tmp_path, "timeline:\n  - {at: 5 s, event: go}\nexpect:\n  - {final: failure}\n")
+    result = runner.invoke(app, ["test", good])
+    assert result.exit_code == 0 and result.output.splitlines()[-1] == "1 passed, 0 failed"
+    result = runner.invoke(app, ["test", good, str(bad)])
+    assert result.exit_code == 1 and "FAIL t" in result.output
+    result = runner.invoke(app, ["test", "--format", "json", good, str(bad)])
+    items = json.loads(result.output)
+    assert [i["passed"] for i in items] == [True, False] and items[0]["transitions"]
+    out = tmp_path / "junit.xml"
+    result = runner.invoke(app, ["test", "--format", "junit", "-o", str(out), good, str(bad)])
+    suite = ET.fromstring(out.read_text())
+    assert suite.get("tests") == "2" and suite.get("failures") == "1"
+    assert runner.invoke(app, ["test", str(tmp_path / "nope.yaml")]).exit_code == 2
+
+
+def test_cli_reports_a_bad_scenario_with_its_position(tmp_path: Path,
+                                                      runner: CliRunner) -> None:
+    bad = write(tmp_path, "expect:\n  - {state: redy}\n")
+    result = runner.invoke(app, ["test", str(bad)])
+    assert result.exit_code == 1
+    assert f"{bad}:5:13: ML300: mission 'preflight' has no state 'redy'" in result.output
