@@ -674,3 +674,33 @@ def test_s20_guards_read_observations_published_signals_and_time(
     assert run.leaf == "b"
     run.tick()
     assert run.leaf == "c" and run.k == 7
+
+
+def test_plugin_actions_run_and_their_faults_are_reported(
+        registry: Registry[type[Behavior]]) -> None:
+    from missionlang.actions import ActionSpec, actions
+
+    seen: list[tuple[str, object]] = []
+
+    def beep(ctx: object, arg: object) -> None:
+        seen.append((getattr(ctx, "state", "?"), arg))
+        if arg == "fail":
+            raise RuntimeError("no speaker")
+
+    actions().register(ActionSpec("beep", "test action", {"type": "string"}, run=beep))
+    try:
+        run = Run("""
+        initial: a
+        states:
+          a:
+            transitions:
+              - event: go
+                to: b
+                do: [{beep: hello}, {beep: fail}]
+          b: {}
+        """, registry)
+        result = run.tick("go")
+    finally:
+        actions().unregister("beep")
+    assert seen == [("a", "hello"), ("a", "fail")]
+    assert run.leaf == "b" and [f.where for f in result.faults] == ["action"]

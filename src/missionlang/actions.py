@@ -8,7 +8,7 @@ each written action against its spec; the interpreter executes them. Imports onl
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -24,6 +24,9 @@ class ActionSpec:
     # 'event' when the argument names an event that must be declared in the catalogue.
     refers_to: str | None = None
     examples: tuple[str, ...] = field(default=())
+    # What the interpreter calls for a plugin action: run(ctx, argument); ctx has signals, t and
+    # state. The core actions (log, emit) are carried out by the interpreter itself.
+    run: Callable[[Any, Any], None] | None = field(default=None, compare=False)
 
 
 CORE_ACTIONS: tuple[ActionSpec, ...] = (
