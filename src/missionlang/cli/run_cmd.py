@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Annotated, Any, TextIO
 
 import typer
 
-from missionlang.cli.validate_cmd import parse_sets
+from missionlang.cli.common import parse_sets
 
 if TYPE_CHECKING:
     from missionlang.runner import RunSummary

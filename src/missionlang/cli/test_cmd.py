@@ -8,21 +8,13 @@ from typing import Annotated
 
 import typer
 
+from missionlang.cli.common import existing_paths, yaml_files
+
 
 class Format(str, Enum):
     text = "text"
     json = "json"
     junit = "junit"
-
-
-def scenario_files(paths: list[Path]) -> list[Path]:
-    out: list[Path] = []
-    for p in paths:
-        if p.is_dir():
-            out.extend(sorted(f for f in p.rglob("*") if f.suffix in (".yaml", ".yml")))
-        else:
-            out.append(p)
-    return out
 
 
 def register(app: typer.Typer) -> None:
@@ -41,12 +33,7 @@ def register(app: typer.Typer) -> None:
         from missionlang.diagnostics import render_text
         from missionlang.scenario import junit_xml, load_scenario, result_json, run_scenario
 
-        missing = [p for p in paths if not p.exists()]
-        if missing:
-            raise typer.BadParameter(f"no such file or folder: {missing[0]}", param_hint="PATHS")
-        files = scenario_files(paths)
-        if not files:
-            raise typer.BadParameter("no .yaml files found", param_hint="PATHS")
+        files = yaml_files(existing_paths(paths))
         results = []
         bad = 0
         for f in files:

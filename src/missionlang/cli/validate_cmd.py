@@ -8,36 +8,13 @@ from typing import Annotated
 
 import typer
 
+from missionlang.cli.common import existing_paths, parse_sets, yaml_files
+
 
 class Format(str, Enum):
     text = "text"
     json = "json"
     github = "github"
-
-
-MISSION_SUFFIXES = (".yaml", ".yml")
-
-
-def mission_files(paths: list[Path]) -> list[Path]:
-    """Files as given, and the YAML files under each folder (sorted, recursively)."""
-    out: list[Path] = []
-    for p in paths:
-        if p.is_dir():
-            out.extend(sorted(f for f in p.rglob("*") if f.suffix in MISSION_SUFFIXES
-                              and f.is_file()))
-        else:
-            out.append(p)
-    return out
-
-
-def parse_sets(items: list[str]) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip():
-            raise typer.BadParameter(f"expected NAME=VALUE, got '{item}'", param_hint="--set")
-        out[name.strip()] = value.strip()
-    return out
 
 
 def register(app: typer.Typer) -> None:
@@ -56,14 +33,8 @@ def register(app: typer.Typer) -> None:
         from missionlang.compiler import compile_file
         from missionlang.diagnostics import Severity, render_github, render_json, render_text
 
-        missing = [p for p in paths if not p.exists()]
-        if missing:
-            raise typer.BadParameter(f"no such file or folder: {missing[0]}",
-                                     param_hint="PATHS")
         overrides = parse_sets(sets or [])
-        files = mission_files(paths)
-        if not files:
-            raise typer.BadParameter("no .yaml files found", param_hint="PATHS")
+        files = yaml_files(existing_paths(paths))
         diagnostics = []
         bad_files = 0
         for f in files:

@@ -1,0 +1,43 @@
+"""Helpers the command modules share: finding YAML files, reading --set options."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+YAML_SUFFIXES = (".yaml", ".yml")
+
+
+def existing_paths(paths: list[Path]) -> list[Path]:
+    """The paths, or a usage error (exit code 2) naming the first that does not exist."""
+    missing = [p for p in paths if not p.exists()]
+    if missing:
+        raise typer.BadParameter(f"no such file or folder: {missing[0]}", param_hint="PATHS")
+    return paths
+
+
+def yaml_files(paths: list[Path]) -> list[Path]:
+    """Files as given, and the YAML files under each folder (sorted, recursively); a usage
+    error when there are none."""
+    out: list[Path] = []
+    for p in paths:
+        if p.is_dir():
+            out.extend(sorted(f for f in p.rglob("*") if f.suffix in YAML_SUFFIXES
+                              and f.is_file()))
+        else:
+            out.append(p)
+    if not out:
+        raise typer.BadParameter("no .yaml files found", param_hint="PATHS")
+    return out
+
+
+def parse_sets(items: list[str]) -> dict[str, str]:
+    """``--set NAME=VALUE`` options as a mapping (a usage error when one has no '=')."""
+    out: dict[str, str] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise typer.BadParameter(f"expected NAME=VALUE, got '{item}'", param_hint="--set")
+        out[name.strip()] = value.strip()
+    return out
