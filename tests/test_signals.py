@@ -48,7 +48,7 @@ REQUIRED = [
     ("arm.joint2", F, ANGLE, None),
     ("gripper.engaged", B, DIMENSIONLESS, None),
     ("camera.markers_visible", INT, DIMENSIONLESS, None),
-    ("estimator.thrust_gain", F, DIMENSIONLESS, "estimator"),
+    ("estimator.thrust_gain", F, Dim(m=1, s=-2), "estimator"),
     ("estimator.contact_force.x", F, FORCE, "estimator"),
     ("estimator.contact_force.y", F, FORCE, "estimator"),
     ("estimator.contact_force.z", F, FORCE, "estimator"),

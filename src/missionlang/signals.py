@@ -190,7 +190,11 @@ def _standard() -> SignalCatalogue:
         ("gripper.engaged", b, "", "adapter",
          "gripper momentary switch is pressed (true only while in contact)"),
         ("camera.markers_visible", i, "", "adapter", "number of fiducial markers in view"),
-        ("estimator.thrust_gain", f, "", "estimator", "estimated thrust gain (1 = nominal)"),
+        ("estimator.thrust_gain", f, "m/s^2", "estimator",
+         "estimated thrust gain kt: body-z acceleration per unit of normalised thrust command "
+         "(paper eq. 10-12)"),
+        # The estimator measures an external acceleration; the runner multiplies by the vehicle's
+        # mass so missions can write thresholds in newtons, as the paper's figures do.
         ("estimator.contact_force.x", f, "N", "estimator", "estimated contact force x"),
         ("estimator.contact_force.y", f, "N", "estimator", "estimated contact force y"),
         ("estimator.contact_force.z", f, "N", "estimator", "estimated contact force z"),
