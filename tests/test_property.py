@@ -87,3 +87,31 @@ def test_random_structures(tree: dict[str, Any]) -> None:
                             "states": {"a": {"final": "success"}}}
     base.update(tree)
     _assert_diagnostics_only(yaml.safe_dump(base, allow_unicode=True))
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(tree=st.dictionaries(st.sampled_from(KEYS), TREES, max_size=8))
+def test_fast_schema_check_agrees_with_jsonschema(tree: dict[str, Any]) -> None:
+    from missionlang.schema import _validator, is_valid_fast
+
+    base: dict[str, Any] = {"missionlang": 1, "name": "fuzz", "initial": "a",
+                            "states": {"a": {"final": "success"}}}
+    base.update(tree)
+    data = yaml.safe_load(yaml.safe_dump(base))  # plain JSON-like data, as the loader gives
+    assert is_valid_fast(data) == (next(_validator().iter_errors(data), None) is None)
+
+
+def test_fast_schema_check_agrees_on_every_shipped_and_golden_file() -> None:
+    from missionlang.loader import load_file
+    from missionlang.schema import _validator, is_valid_fast
+
+    files = [*MISSIONS, *sorted((REPO / "tests" / "errors").glob("*.yaml"))]
+    checked = 0
+    for path in files:
+        loaded = load_file(path)
+        if not loaded.ok:
+            continue
+        checked += 1
+        assert is_valid_fast(loaded.data) == (
+            next(_validator().iter_errors(loaded.data), None) is None), path
+    assert checked > 60

@@ -105,11 +105,30 @@ SYNONYMS = {
 FAST_CHECK_MIN_VALUES = 3000
 
 
+def _draft7(schema: Any) -> Any:
+    """The schema as fastjsonschema reads it: it implements draft-07, where the 2020-12
+    keywords ``dependentSchemas`` / ``dependentRequired`` are both spelt ``dependencies``.
+    (tests/test_property.py holds the two checks' verdicts equal.)"""
+    if isinstance(schema, list):
+        return [_draft7(s) for s in schema]
+    if not isinstance(schema, dict):
+        return schema
+    out = {k: _draft7(v) for k, v in schema.items()
+           if k not in ("dependentSchemas", "dependentRequired", "$schema")}
+    deps = {**schema.get("dependentRequired", {}),
+            **{k: _draft7(v) for k, v in schema.get("dependentSchemas", {}).items()}}
+    if deps:
+        out["dependencies"] = deps
+    if "$schema" in schema:
+        out["$schema"] = "http://json-schema.org/draft-07/schema#"
+    return out
+
+
 @cache
 def _fast_check() -> Any:
     import fastjsonschema
 
-    return fastjsonschema.compile(mission_schema())
+    return fastjsonschema.compile(_draft7(mission_schema()))
 
 
 def is_valid_fast(data: object) -> bool:
@@ -139,7 +158,7 @@ class ValueChecker:
         import fastjsonschema
 
         if self._fast is None:
-            self._fast = fastjsonschema.compile(self.schema)
+            self._fast = fastjsonschema.compile(_draft7(self.schema))
         try:
             self._fast(value)
             return []
