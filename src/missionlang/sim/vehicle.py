@@ -1,0 +1,597 @@
+"""The simulated vehicle: a planar (x–z) quadrotor as a pymunk body, flown through an autopilot
+model that takes the paper's roll / pitch / yaw-rate / normalised-thrust commands (issue 5,
+item 2; docs/vehicle.md writes out every equation and cites every number).
+
+Owns :class:`Vehicle` (the body, its collision box, the autopilot, the battery and the IMU),
+its configuration dataclasses (:class:`VehicleConfig`, :class:`BatteryConfig`,
+:class:`ImuConfig`) and the :class:`ImuSample` it reports. Conventions are the control
+layer's (world z up, ZYX Euler angles): the pymunk plane's axes are world x and world z, pitch
+θ is the planar rotation (pymunk's counter-clockwise angle is −θ, so a positive pitch tilts
+the thrust towards +x), roll and yaw are carried as state for the 3D controller math and do
+not move the planar physics.
+
+The physics is pymunk's: the autopilot only applies a thrust force along the body axis and an
+attitude torque each physics step, so contacts, constraints (an arm, an attached package) and
+external pushes change the motion through pymunk, and the IMU, which differentiates the body's
+velocity over each step, feels them. Everything is deterministic: fixed steps, a seeded IMU
+bias and noise drawn from (seed, step index), no wall clock.
+
+Imports the standard library, numpy, pymunk and :mod:`missionlang.control.mpc_model` (for
+:class:`QuadModelParams`, the attitude gains the MPC predicts with); must not import the
+interpreter, the runner, the adapters, the CLI or cv2.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+import pymunk
+
+from missionlang.control.mpc_model import QuadModelParams
+
+__all__ = [
+    "GRAVITY_M_S2",
+    "SIGNAL_NAMES",
+    "BatteryConfig",
+    "ImuConfig",
+    "ImuSample",
+    "RPYTInput",
+    "Vehicle",
+    "VehicleConfig",
+]
+
+GRAVITY_M_S2 = 9.81  # the paper's eq. 2 and the control layer (control/config.py)
+
+#: The :data:`missionlang.signals.STANDARD_SIGNALS` names :meth:`Vehicle.signals` provides.
+SIGNAL_NAMES: tuple[str, ...] = (
+    "pose.x", "pose.y", "pose.z", "pose.roll", "pose.pitch", "pose.yaw",
+    "velocity.x", "velocity.y", "velocity.z", "speed",
+    "battery.percent", "battery.voltage", "autopilot.sdk_mode", "autopilot.armed",
+)
+
+_DEG = math.pi / 180.0
+
+
+def _finite(name: str, value: float) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return value
+
+
+def _positive(name: str, value: float) -> None:
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"{name} must be positive and finite, got {value!r}")
+
+
+def _non_negative(name: str, value: float) -> None:
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ValueError(f"{name} must be non-negative and finite, got {value!r}")
+
+
+class RPYTInput(Protocol):
+    """What :meth:`Vehicle.command` reads: the fields of
+    :class:`missionlang.control.acceleration.RPYTCommand` the autopilot receives."""
+
+    @property
+    def roll_rad(self) -> float: ...
+
+    @property
+    def pitch_rad(self) -> float: ...
+
+    @property
+    def yaw_rate_rad_s(self) -> float: ...
+
+    @property
+    def thrust_normalised(self) -> float: ...
+
+
+@dataclass(frozen=True)
+class BatteryConfig:
+    """A battery pack: linear open-circuit voltage in the state of charge, an internal
+    resistance for the sag under load, and a current proportional to the thrust.
+
+    Defaults are a DJI TB47D-class 6S lithium-polymer pack (the Matrice 100's; the reference
+    gives no battery numbers, so these are typical values, docs/vehicle.md).
+    """
+
+    capacity_ah: float = 4.5  # TB47D-class pack, 4500 mAh (typical, not in the reference)
+    cells: int = 6  # 6S pack (22.2 V nominal), as the Matrice 100 uses
+    cell_full_v: float = 4.2  # LiPo cell at 100 % charge
+    cell_empty_v: float = 3.5  # LiPo cell at the 0 % the pack reports (not fully flat)
+    internal_resistance_ohm: float = 0.05  # pack sag: ~0.6 V at the ~12 A hover current
+    # A/N. ~12 A hover current (≈ 290 W, ~20 min on 4.5 Ah) at the default 2.9 kg weight
+    # (28.4 N): 12 / 28.4 ≈ 0.42 A per newton of thrust.
+    current_per_thrust_a_n: float = 0.42
+    idle_current_a: float = 0.5  # flight controller, computer and camera (mine)
+    initial_percent: float = 100.0
+
+    def __post_init__(self) -> None:
+        _positive("capacity_ah", self.capacity_ah)
+        if isinstance(self.cells, bool) or not isinstance(self.cells, int) or self.cells < 1:
+            raise ValueError(f"cells must be a positive int, got {self.cells!r}")
+        _positive("cell_empty_v", self.cell_empty_v)
+        if not self.cell_full_v > self.cell_empty_v:
+            raise ValueError(f"cell_full_v ({self.cell_full_v!r}) must exceed cell_empty_v "
+                             f"({self.cell_empty_v!r})")
+        for name in ("internal_resistance_ohm", "current_per_thrust_a_n", "idle_current_a"):
+            _non_negative(name, getattr(self, name))
+        if not 0.0 <= self.initial_percent <= 100.0:
+            raise ValueError(f"initial_percent must be in [0, 100], got {self.initial_percent!r}")
+
+    @property
+    def full_voltage_v(self) -> float:
+        """Open-circuit pack voltage at 100 %."""
+        return self.cells * self.cell_full_v
+
+    def open_circuit_voltage_v(self, fraction: float) -> float:
+        """Open-circuit pack voltage at state of charge ``fraction`` (0-1)."""
+        return self.cells * (self.cell_empty_v + (self.cell_full_v - self.cell_empty_v)
+                             * fraction)
+
+
+@dataclass(frozen=True)
+class ImuConfig:
+    """IMU noise and bias. ``attitude_bias_rad`` None draws the fixed roll and pitch bias from
+    the seed: each of magnitude uniform in ``bias_magnitude_range_rad`` (about the paper's
+    0.5°, aa §6.7 estimates it) with a random sign."""
+
+    accel_noise_std_m_s2: float = 0.05  # MEMS accelerometer, per sample (mine)
+    attitude_noise_std_rad: float = 0.001  # ≈ 0.06°, the autopilot's fused attitude (mine)
+    gyro_noise_std_rad_s: float = 0.005  # per sample (mine)
+    attitude_bias_rad: tuple[float, float] | None = None  # (roll, pitch); None: from the seed
+    bias_magnitude_range_rad: tuple[float, float] = (0.4 * _DEG, 0.6 * _DEG)
+
+    def __post_init__(self) -> None:
+        for name in ("accel_noise_std_m_s2", "attitude_noise_std_rad", "gyro_noise_std_rad_s"):
+            _non_negative(name, getattr(self, name))
+        if self.attitude_bias_rad is not None:
+            if len(self.attitude_bias_rad) != 2:
+                raise ValueError(f"attitude_bias_rad must be (roll, pitch), got "
+                                 f"{self.attitude_bias_rad!r}")
+            for value in self.attitude_bias_rad:
+                _finite("attitude_bias_rad", value)
+        low, high = self.bias_magnitude_range_rad
+        if not (math.isfinite(low) and math.isfinite(high) and 0.0 <= low <= high):
+            raise ValueError(f"bias_magnitude_range_rad must be 0 <= low <= high, got "
+                             f"{self.bias_magnitude_range_rad!r}")
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """The vehicle and its autopilot. docs/vehicle.md justifies each default."""
+
+    # kg: a Matrice 100 (≈ 2.4 kg with one battery, DJI's figure) plus the 2-DoF arm, the
+    # Flea3 camera and the NUC of the paper's section V: ≈ 2.9 kg (mine, not in the paper).
+    # The paper's payload limit (500 g, section VI-A) is the other side of this budget.
+    mass_kg: float = 2.9
+    # m: the collision box, the Matrice 100's 650 mm wheelbase and ~15 cm body height.
+    size_m: tuple[float, float] = (0.65, 0.15)
+    # kg·m²: None is the uniform box, m (w² + h²) / 12 = 0.108 for the defaults.
+    moment_kg_m2: float | None = None
+    # m/s² per unit of normalised command at the nominal voltage: aa §7.2, the Matrice
+    # deployment's thrust-gain estimate starts at kt 0.18 (hover command 9.81 / 0.18 ≈ 54.5,
+    # inside the MPC connector's 40-80 thrust clamp of aa §7.1).
+    kt_nominal_m_s2: float = 0.18
+    # V at which kt = kt_nominal; None: the battery's full open-circuit voltage. Thrust at a
+    # fixed command grows with the motor speed squared, and the speed with the voltage:
+    # kt = kt_nominal (V / V_nominal)² (docs/vehicle.md).
+    kt_nominal_voltage_v: float | None = None
+    # The autopilot's normalised thrust range (paper section IV-A: "between 0 and 100").
+    thrust_range: tuple[float, float] = (0.0, 100.0)
+    # Command delay in physics steps: 20 ms at 1 kHz, the original simulator's delay in its
+    # tests (aa §9.3 delay_send_time 0.02; its default and the Matrice estimator's buffer of
+    # 10 × 20 ms ticks are 0.2 s, aa §7.2).
+    command_delay_steps: int = 20
+    # Second-order attitude response: the MPC's model (aa §6.9, mpc_model.QuadModelParams).
+    attitude: QuadModelParams = field(default_factory=QuadModelParams)
+    # rad: the autopilot's tilt command limit (mine: 35°, a DJI-class limit, above the
+    # controller's π/6, control/config.py, so it does not bind in normal flight).
+    max_tilt_command_rad: float = 35.0 * _DEG
+    physics_rate_hz: float = 1000.0  # issue 5 item 7: 1 kHz by default
+    start_position_m: tuple[float, float] = (0.0, 1.0)  # (x, z)
+    start_pitch_rad: float = 0.0
+    start_yaw_rad: float = 0.0
+    armed_at_start: bool = True
+    sdk_mode_at_start: bool = True
+    friction: float = 0.8  # the collision box against the world's surfaces (mine)
+    battery: BatteryConfig = field(default_factory=BatteryConfig)
+    imu: ImuConfig = field(default_factory=ImuConfig)
+
+    def __post_init__(self) -> None:
+        _positive("mass_kg", self.mass_kg)
+        if len(self.size_m) != 2:
+            raise ValueError(f"size_m must be (width, height), got {self.size_m!r}")
+        for value in self.size_m:
+            _positive("size_m", value)
+        if self.moment_kg_m2 is not None:
+            _positive("moment_kg_m2", self.moment_kg_m2)
+        _positive("kt_nominal_m_s2", self.kt_nominal_m_s2)
+        if self.kt_nominal_voltage_v is not None:
+            _positive("kt_nominal_voltage_v", self.kt_nominal_voltage_v)
+        low, high = self.thrust_range
+        if not (math.isfinite(low) and math.isfinite(high) and 0.0 <= low < high):
+            raise ValueError(f"thrust_range must be 0 <= low < high, got {self.thrust_range!r}")
+        delay = self.command_delay_steps
+        if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
+            raise ValueError(f"command_delay_steps must be an int >= 0, got {delay!r}")
+        if not 0.0 < self.max_tilt_command_rad < math.pi / 2:
+            raise ValueError(f"max_tilt_command_rad must be in (0, pi/2), got "
+                             f"{self.max_tilt_command_rad!r}")
+        _positive("physics_rate_hz", self.physics_rate_hz)
+        for value in (*self.start_position_m, self.start_pitch_rad, self.start_yaw_rad):
+            _finite("start pose", value)
+        _non_negative("friction", self.friction)
+
+    @property
+    def dt_s(self) -> float:
+        """The physics step."""
+        return 1.0 / self.physics_rate_hz
+
+    @property
+    def moment(self) -> float:
+        """The moment of inertia about the planar axis (kg·m²)."""
+        if self.moment_kg_m2 is not None:
+            return self.moment_kg_m2
+        width, height = self.size_m
+        return self.mass_kg * (width * width + height * height) / 12.0
+
+    @property
+    def nominal_voltage_v(self) -> float:
+        if self.kt_nominal_voltage_v is not None:
+            return self.kt_nominal_voltage_v
+        return self.battery.full_voltage_v
+
+
+@dataclass(frozen=True, slots=True)
+class ImuSample:
+    """One IMU read-out. ``specific_force_m_s2`` is what an accelerometer measures, (a − g) in
+    body axes (x forward, y left, z up; +9.81 on z in hover); ``body_accel_m_s2`` is the same
+    without gravity, R^T a (the autopilot's "linear acceleration", what the thrust-gain and
+    contact-force estimators take). Attitude includes the fixed bias and the noise."""
+
+    t_s: float
+    specific_force_m_s2: tuple[float, float, float]
+    body_accel_m_s2: tuple[float, float, float]
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+    angular_velocity_rad_s: tuple[float, float, float]
+
+
+@dataclass(slots=True)
+class _Command:
+    roll_rad: float
+    pitch_rad: float
+    yaw_rate_rad_s: float
+    thrust_normalised: float
+
+
+class Vehicle:
+    """A planar quadrotor in a pymunk space, with its autopilot, battery and IMU.
+
+    The space is the caller's (a new one with gravity (0, −9.81) if none is given); the world
+    builder may add the table, shelf and wall to it. Exactly one owner steps the space: either
+    :meth:`step_to` here (a vehicle alone, or a world whose other bodies need no per-step
+    hook), or a world loop that calls :meth:`before_physics_step`, ``space.step(dt_s)`` and
+    :meth:`after_physics_step` itself.
+    """
+
+    def __init__(self, config: VehicleConfig | None = None, *, seed: int = 0,
+                 space: pymunk.Space | None = None) -> None:
+        self.config = config if config is not None else VehicleConfig()
+        cfg = self.config
+        self.seed = int(seed)
+        self.dt_s = cfg.dt_s
+        if space is None:
+            space = pymunk.Space()
+            space.gravity = (0.0, -GRAVITY_M_S2)
+        self.space = space
+        self.body = pymunk.Body(cfg.mass_kg, cfg.moment)
+        self.body.position = cfg.start_position_m
+        self.body.angle = -cfg.start_pitch_rad
+        width, height = cfg.size_m
+        self.shape = pymunk.Poly.create_box(self.body, (width, height))
+        self.shape.friction = cfg.friction
+        space.add(self.body, self.shape)
+
+        self._step_index = 0
+        self.armed = cfg.armed_at_start
+        self.sdk_mode = cfg.sdk_mode_at_start
+        # Battery.
+        self._charge_fraction = cfg.battery.initial_percent / 100.0
+        self._current_a = 0.0
+        self._voltage_v = cfg.battery.open_circuit_voltage_v(self._charge_fraction)
+        self._thrust_n = 0.0
+        # The latest SDK command. Until the first one arrives (and in the delay FIFO at the
+        # start) it is the hold command, level with hover thrust: the vehicle starts hovering.
+        self._sdk_command = self._hold_command()
+        self._fifo: deque[_Command] = deque(
+            [self._sdk_command] * cfg.command_delay_steps)
+        self._applied = self._sdk_command
+        # Roll and yaw: carried states of the same second-order model (pitch is pymunk's).
+        self._roll_rad = 0.0
+        self._roll_rate_rad_s = 0.0
+        self._yaw_rad = cfg.start_yaw_rad
+        self._yaw_rate_rad_s = 0.0
+        self._yaw_command_rad = cfg.start_yaw_rad
+        # The world-frame acceleration of the last physics step (from the velocity change).
+        self._accel_world_m_s2 = (0.0, 0.0)
+        self._velocity_before = (0.0, 0.0)
+        # IMU bias: fixed per seed.
+        if cfg.imu.attitude_bias_rad is not None:
+            self.attitude_bias_rad: tuple[float, float] = (
+                float(cfg.imu.attitude_bias_rad[0]), float(cfg.imu.attitude_bias_rad[1]))
+        else:
+            rng = np.random.default_rng([self.seed, 0])
+            low, high = cfg.imu.bias_magnitude_range_rad
+            magnitudes = rng.uniform(low, high, size=2)
+            signs = rng.choice([-1.0, 1.0], size=2)
+            self.attitude_bias_rad = (float(magnitudes[0] * signs[0]),
+                                      float(magnitudes[1] * signs[1]))
+        self._imu_cache: ImuSample | None = None
+
+    # ------------------------------------------------------------------ commands
+
+    def command(self, cmd: RPYTInput) -> None:
+        """Send an SDK roll / pitch / yaw-rate / normalised-thrust command (an
+        :class:`~missionlang.control.acceleration.RPYTCommand`). It enters the delay FIFO at
+        the next physics step; in manual mode the autopilot ignores it."""
+        self._sdk_command = _Command(_finite("roll_rad", cmd.roll_rad),
+                                     _finite("pitch_rad", cmd.pitch_rad),
+                                     _finite("yaw_rate_rad_s", cmd.yaw_rate_rad_s),
+                                     _finite("thrust_normalised", cmd.thrust_normalised))
+
+    def set_sdk_mode(self, sdk_mode: bool) -> None:
+        """The pilot's switch: True hands control to the onboard computer; False is manual,
+        where the pilot holds the attitude level with hover thrust and SDK commands are
+        ignored."""
+        self.sdk_mode = bool(sdk_mode)
+
+    def arm(self) -> None:
+        self.armed = True
+
+    def disarm(self) -> None:
+        """Motors off: no thrust, no attitude torque (in the air the vehicle falls)."""
+        self.armed = False
+
+    def set_battery_percent(self, percent: float) -> None:
+        """Set the state of charge (a battery-drop fault, or the original's setBatteryPercent,
+        aa §9.3)."""
+        percent = _finite("percent", percent)
+        if not 0.0 <= percent <= 100.0:
+            raise ValueError(f"percent must be in [0, 100], got {percent!r}")
+        self._charge_fraction = percent / 100.0
+        self._voltage_v = self._loaded_voltage_v()
+
+    # ------------------------------------------------------------------ time
+
+    @property
+    def step_index(self) -> int:
+        """Physics steps taken."""
+        return self._step_index
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time: step index × dt (no accumulated rounding)."""
+        return self._step_index * self.dt_s
+
+    def step_to(self, t_s: float) -> int:
+        """Advance in whole physics steps to the last step at or before ``t_s``; return the
+        number of steps taken. Steps the space itself (see the class docstring)."""
+        t_s = _finite("t_s", t_s)
+        target = math.floor(t_s / self.dt_s + 1e-9)
+        if target < self._step_index:
+            raise ValueError(f"cannot step back: t_s {t_s!r} is before the current time "
+                             f"{self.time_s!r}")
+        steps = target - self._step_index
+        space, dt = self.space, self.dt_s
+        for _ in range(steps):
+            self.before_physics_step()
+            space.step(dt)
+            self.after_physics_step()
+        return steps
+
+    def before_physics_step(self) -> None:
+        """Autopilot and battery for one step: take the delayed command, apply thrust and the
+        attitude torque to the body, advance roll, yaw and the charge."""
+        cfg = self.config
+        dt = self.dt_s
+        body = self.body
+        if self.sdk_mode:
+            incoming = self._sdk_command
+        else:
+            incoming = self._hold_command()
+        if cfg.command_delay_steps:
+            self._fifo.append(incoming)
+            cmd = self._fifo.popleft()
+        else:
+            cmd = incoming
+        self._applied = cmd
+        kp_roll, kp_pitch, kp_yaw = cfg.attitude.kp_rpy_per_s2
+        kd_roll, kd_pitch, kd_yaw = cfg.attitude.kd_rpy_per_s
+        tilt = cfg.max_tilt_command_rad
+        if self.armed:
+            low, high = cfg.thrust_range
+            u = min(max(cmd.thrust_normalised, low), high)
+            thrust_n = cfg.mass_kg * self.thrust_gain_m_s2 * u
+            roll_cmd = min(max(cmd.roll_rad, -tilt), tilt)
+            pitch_cmd = min(max(cmd.pitch_rad, -tilt), tilt)
+            pitch = -body.angle
+            pitch_rate = -body.angular_velocity
+            pitch_acc = kp_pitch * (pitch_cmd - pitch) - kd_pitch * pitch_rate
+            # pymunk's angle is −pitch; the torque uses the vehicle's own moment, so an
+            # attached payload (more inertia) slows the response as it would on the real one.
+            body.torque = body.torque - cfg.moment * pitch_acc
+            if thrust_n > 0.0:
+                body.apply_force_at_local_point((0.0, thrust_n), (0.0, 0.0))
+            roll_acc = kp_roll * (roll_cmd - self._roll_rad) - kd_roll * self._roll_rate_rad_s
+            self._yaw_command_rad += cmd.yaw_rate_rad_s * dt
+            yaw_acc = (kp_yaw * (self._yaw_command_rad - self._yaw_rad)
+                       + kd_yaw * (cmd.yaw_rate_rad_s - self._yaw_rate_rad_s))
+        else:
+            thrust_n = 0.0
+            roll_acc = yaw_acc = 0.0
+        # Semi-implicit Euler, as pymunk integrates the pitch.
+        self._roll_rate_rad_s += roll_acc * dt
+        self._roll_rad += self._roll_rate_rad_s * dt
+        self._yaw_rate_rad_s += yaw_acc * dt
+        self._yaw_rad += self._yaw_rate_rad_s * dt
+        self._thrust_n = thrust_n
+        # Battery: the current this step draws, then the voltage kt sees next step (the
+        # voltage lags one step so thrust, current and voltage need no simultaneous solve).
+        bat = cfg.battery
+        current = (bat.idle_current_a + bat.current_per_thrust_a_n * thrust_n) if self.armed \
+            else 0.0
+        self._current_a = current
+        self._charge_fraction = max(
+            0.0, self._charge_fraction - current * dt / (3600.0 * bat.capacity_ah))
+        self._voltage_v = self._loaded_voltage_v()
+        velocity = body.velocity
+        self._velocity_before = (velocity.x, velocity.y)
+
+    def after_physics_step(self) -> None:
+        """Record the step's acceleration (for the IMU) and advance the clock."""
+        velocity = self.body.velocity
+        vx0, vz0 = self._velocity_before
+        inv_dt = 1.0 / self.dt_s
+        self._accel_world_m_s2 = ((velocity.x - vx0) * inv_dt, (velocity.y - vz0) * inv_dt)
+        self._step_index += 1
+        self._imu_cache = None
+
+    # ------------------------------------------------------------------ read-out
+
+    def _hold_command(self) -> _Command:
+        """Level attitude, no yaw rate, the thrust that carries the vehicle's own weight."""
+        return _Command(0.0, 0.0, 0.0, GRAVITY_M_S2 / self.thrust_gain_m_s2)
+
+    def _loaded_voltage_v(self) -> float:
+        bat = self.config.battery
+        return (bat.open_circuit_voltage_v(self._charge_fraction)
+                - self._current_a * bat.internal_resistance_ohm)
+
+    @property
+    def thrust_gain_m_s2(self) -> float:
+        """The true kt now: kt_nominal (V / V_nominal)² for the vehicle's own mass (a payload
+        lowers the effective gain through the physics, not here)."""
+        ratio = self._voltage_v / self.config.nominal_voltage_v
+        return self.config.kt_nominal_m_s2 * ratio * ratio
+
+    @property
+    def thrust_n(self) -> float:
+        """The thrust force applied in the last step."""
+        return self._thrust_n
+
+    @property
+    def applied_command(self) -> tuple[float, float, float, float]:
+        """The (roll, pitch, yaw rate, thrust) command the autopilot acted on in the last
+        step, after the delay (before the tilt and thrust clamps)."""
+        c = self._applied
+        return c.roll_rad, c.pitch_rad, c.yaw_rate_rad_s, c.thrust_normalised
+
+    @property
+    def battery_percent(self) -> float:
+        return 100.0 * self._charge_fraction
+
+    @property
+    def battery_voltage_v(self) -> float:
+        return self._voltage_v
+
+    @property
+    def battery_current_a(self) -> float:
+        return self._current_a
+
+    @property
+    def position_m(self) -> tuple[float, float, float]:
+        """True position (x, y = 0, z)."""
+        p = self.body.position
+        return p.x, 0.0, p.y
+
+    @property
+    def velocity_m_s(self) -> tuple[float, float, float]:
+        """True velocity (x, y = 0, z)."""
+        v = self.body.velocity
+        return v.x, 0.0, v.y
+
+    @property
+    def attitude_rad(self) -> tuple[float, float, float]:
+        """True (roll, pitch, yaw)."""
+        return self._roll_rad, -self.body.angle, self._yaw_rad
+
+    @property
+    def attitude_rate_rad_s(self) -> tuple[float, float, float]:
+        """True Euler-angle rates (roll, pitch, yaw)."""
+        return self._roll_rate_rad_s, -self.body.angular_velocity, self._yaw_rate_rad_s
+
+    @property
+    def acceleration_m_s2(self) -> tuple[float, float, float]:
+        """True world-frame acceleration over the last physics step (x, y = 0, z)."""
+        ax, az = self._accel_world_m_s2
+        return ax, 0.0, az
+
+    def imu(self) -> ImuSample:
+        """The IMU now. Noise is drawn from (seed, step index), so reading twice in one step
+        gives the same sample and the run does not depend on how often it is read."""
+        if self._imu_cache is not None:
+            return self._imu_cache
+        cfg = self.config.imu
+        ax, az = self._accel_world_m_s2
+        pitch = -self.body.angle
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        # Body x = (cos θ, −sin θ), body z = (sin θ, cos θ) in world (x, z): R_y(θ)ᵀ.
+        fz_world = az + GRAVITY_M_S2
+        true_f = (cp * ax - sp * fz_world, 0.0, sp * ax + cp * fz_world)
+        noise = np.random.default_rng([self.seed, 1, self._step_index]).standard_normal(9)
+        sa, satt, sg = cfg.accel_noise_std_m_s2, cfg.attitude_noise_std_rad, \
+            cfg.gyro_noise_std_rad_s
+        f = (true_f[0] + sa * float(noise[0]), true_f[1] + sa * float(noise[1]),
+             true_f[2] + sa * float(noise[2]))
+        # R^T a = f + R^T g; gravity in body axes is R_y(θ)ᵀ (0, 0, −g) = (g sin θ, 0, −g cos θ).
+        body_accel = (f[0] + GRAVITY_M_S2 * sp, f[1], f[2] - GRAVITY_M_S2 * cp)
+        roll, _, yaw = self.attitude_rad
+        roll_rate, pitch_rate, yaw_rate = self.attitude_rate_rad_s
+        sample = ImuSample(
+            t_s=self.time_s,
+            specific_force_m_s2=f,
+            body_accel_m_s2=body_accel,
+            roll_rad=roll + self.attitude_bias_rad[0] + satt * float(noise[3]),
+            pitch_rad=pitch + self.attitude_bias_rad[1] + satt * float(noise[4]),
+            yaw_rad=yaw + satt * float(noise[5]),
+            angular_velocity_rad_s=(roll_rate + sg * float(noise[6]),
+                                    pitch_rate + sg * float(noise[7]),
+                                    yaw_rate + sg * float(noise[8])),
+        )
+        self._imu_cache = sample
+        return sample
+
+    def signals(self) -> dict[str, float | bool]:
+        """The :data:`SIGNAL_NAMES` with their values now: position and velocity true (the
+        paper's mocap), roll / pitch / yaw as the autopilot reports them (the IMU's, with the
+        bias), battery and switches."""
+        x, _, z = self.position_m
+        vx, _, vz = self.velocity_m_s
+        sample = self.imu()
+        return {
+            "pose.x": x, "pose.y": 0.0, "pose.z": z,
+            "pose.roll": sample.roll_rad, "pose.pitch": sample.pitch_rad,
+            "pose.yaw": sample.yaw_rad,
+            "velocity.x": vx, "velocity.y": 0.0, "velocity.z": vz,
+            "speed": math.hypot(vx, vz),
+            "battery.percent": self.battery_percent,
+            "battery.voltage": self._voltage_v,
+            "autopilot.sdk_mode": self.sdk_mode,
+            "autopilot.armed": self.armed,
+        }
+
+    def state_snapshot(self) -> tuple[float, ...]:
+        """Every number of the simulated state, for bit-identical determinism checks."""
+        b = self.body
+        return (float(self._step_index), b.position.x, b.position.y, b.angle, b.velocity.x,
+                b.velocity.y, b.angular_velocity, self._roll_rad, self._roll_rate_rad_s,
+                self._yaw_rad, self._yaw_rate_rad_s, self._yaw_command_rad,
+                self._charge_fraction, self._voltage_v, self._current_a, self._thrust_n,
+                *self._accel_world_m_s2)

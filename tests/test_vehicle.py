@@ -1,0 +1,441 @@
+"""The simulated vehicle (src/missionlang/sim/vehicle.py) against analytic values: free fall,
+hover, the second-order attitude step, the command delay, the battery and kt, the IMU (hover,
+push, contact, payload), seeded bias and noise, the manual switch, determinism."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import pymunk
+import pytest
+
+from missionlang.control.acceleration import RPYTCommand
+from missionlang.control.mpc_model import QuadModelParams
+from missionlang.signals import STANDARD_SIGNALS, SignalType
+from missionlang.sim.vehicle import (
+    GRAVITY_M_S2,
+    SIGNAL_NAMES,
+    BatteryConfig,
+    ImuConfig,
+    Vehicle,
+    VehicleConfig,
+)
+
+pytestmark = pytest.mark.sim
+
+G = GRAVITY_M_S2
+QUIET_IMU = ImuConfig(accel_noise_std_m_s2=0.0, attitude_noise_std_rad=0.0,
+                      gyro_noise_std_rad_s=0.0, attitude_bias_rad=(0.0, 0.0))
+# No sag and a practically endless charge: kt stays at its nominal value.
+STIFF_BATTERY = BatteryConfig(capacity_ah=1e9, internal_resistance_ohm=0.0)
+
+
+def cmd(thrust: float, pitch: float = 0.0, roll: float = 0.0,
+        yaw_rate: float = 0.0) -> RPYTCommand:
+    return RPYTCommand(roll_rad=roll, pitch_rad=pitch, yaw_rate_rad_s=yaw_rate,
+                       thrust_normalised=thrust, thrust_m_s2=0.0)
+
+
+def quiet(**changes: object) -> VehicleConfig:
+    base = VehicleConfig(imu=QUIET_IMU, battery=STIFF_BATTERY)
+    return replace(base, **changes)  # type: ignore[arg-type]
+
+
+def hover_u(vehicle: Vehicle) -> float:
+    return G / vehicle.thrust_gain_m_s2
+
+
+def step_response(zeta: float, wn: float, t: float) -> float:
+    """Unit step response of y'' + 2 ζ ω y' + ω² y = ω² from rest."""
+    if zeta < 1.0:
+        wd = wn * math.sqrt(1.0 - zeta * zeta)
+        return 1.0 - math.exp(-zeta * wn * t) * (
+            math.cos(wd * t) + zeta / math.sqrt(1.0 - zeta * zeta) * math.sin(wd * t))
+    root = wn * math.sqrt(zeta * zeta - 1.0)
+    s1, s2 = -zeta * wn + root, -zeta * wn - root
+    return 1.0 + (s2 * math.exp(s1 * t) - s1 * math.exp(s2 * t)) / (s1 - s2)
+
+
+def settling_time(values: list[float], dt: float, band: float = 0.02) -> float:
+    outside = [i for i, y in enumerate(values) if abs(y - 1.0) > band]
+    return (outside[-1] + 1) * dt if outside else 0.0
+
+
+# ---------------------------------------------------------------------------- free fall, hover
+
+@pytest.mark.parametrize("rate_hz", [1000.0, 10000.0])
+def test_free_fall_matches_analytic(rate_hz: float) -> None:
+    v = Vehicle(quiet(command_delay_steps=0, physics_rate_hz=rate_hz,
+                      start_position_m=(0.0, 50.0)))
+    v.command(cmd(0.0))
+    v.step_to(1.0)
+    dt, n, t = v.dt_s, v.step_index, v.time_s
+    assert n == round(rate_hz)
+    x, y, z = v.position_m
+    # pymunk's step moves the position with the velocity before it integrates the forces,
+    # so exactly z_n = z0 - g dt² n (n - 1) / 2 and v_n = -g n dt.
+    assert z == pytest.approx(50.0 - G * dt * dt * n * (n - 1) / 2, abs=1e-9)
+    assert v.velocity_m_s[2] == pytest.approx(-G * t, abs=1e-9)
+    # The analytic z0 - g t²/2 to within the integrator's first-order term g dt t / 2.
+    assert abs(z - (50.0 - G * t * t / 2)) <= G * dt * t / 2 + 1e-9
+    assert x == 0.0 and y == 0.0
+    assert v.imu().specific_force_m_s2 == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)
+
+
+def test_disarmed_vehicle_falls() -> None:
+    v = Vehicle(quiet(armed_at_start=False, start_position_m=(0.0, 10.0)))
+    assert not v.signals()["autopilot.armed"]
+    v.step_to(0.5)
+    assert v.thrust_n == 0.0
+    assert v.velocity_m_s[2] == pytest.approx(-G * 0.5, abs=1e-9)
+    assert v.battery_current_a == 0.0
+
+
+def test_hover_holds_altitude() -> None:
+    v = Vehicle(quiet())
+    z0 = v.position_m[2]
+    v.command(cmd(hover_u(v)))
+    for k in range(1, 51):
+        v.step_to(k * 0.1)
+        assert abs(v.position_m[2] - z0) < 1e-3
+    assert v.time_s == pytest.approx(5.0)
+    assert abs(v.position_m[0]) < 1e-9 and abs(v.attitude_rad[1]) < 1e-12
+
+
+def test_vehicle_starts_in_hold_and_uses_nominal_kt() -> None:
+    v = Vehicle(quiet())
+    assert v.thrust_gain_m_s2 == pytest.approx(0.18)  # aa §7.2 Matrice kt at full charge
+    z0 = v.position_m[2]
+    v.step_to(2.0)  # nothing commanded: the autopilot holds
+    assert abs(v.position_m[2] - z0) < 1e-6
+
+
+# ---------------------------------------------------------------------------- attitude, delay
+
+@pytest.mark.parametrize("kd_pitch", [7.0, 2.4], ids=["original-zeta-0.875", "zeta-0.3"])
+def test_pitch_step_is_second_order(kd_pitch: float) -> None:
+    params = QuadModelParams(kd_rpy_per_s=(8.17, kd_pitch, 3.33))
+    v = Vehicle(quiet(command_delay_steps=0, attitude=params))
+    step_rad = 0.1
+    v.command(cmd(hover_u(v), pitch=step_rad, roll=step_rad))
+    pitch, roll = [], []
+    for k in range(1, 3001):
+        v.step_to(k * v.dt_s)
+        _, p, _ = v.attitude_rad
+        pitch.append(p / step_rad)
+        roll.append(v.attitude_rad[0] / step_rad)
+    wn = params.natural_frequency_rad_s[1]
+    zeta = params.damping_ratio[1]
+    dt = v.dt_s
+    analytic = [step_response(zeta, wn, (k + 1) * dt) for k in range(len(pitch))]
+    assert max(abs(a - b) for a, b in zip(pitch, analytic, strict=True)) < 5e-3
+    overshoot = max(pitch) - 1.0
+    expected_overshoot = math.exp(-zeta * math.pi / math.sqrt(1.0 - zeta * zeta))
+    # The 1 kHz integration is slightly less damped than the continuous model: 0.25 % of the
+    # step more overshoot at ζ = 0.3.
+    assert overshoot == pytest.approx(expected_overshoot, abs=4e-3)
+    fine = [step_response(zeta, wn, k * 1e-4) for k in range(1, 30001)]
+    assert settling_time(pitch, dt) == pytest.approx(settling_time(fine, 1e-4), abs=0.01)
+    # Roll: the same model with its own (overdamped, ζ = 1.02) gains; no overshoot.
+    zeta_r, wn_r = params.damping_ratio[0], params.natural_frequency_rad_s[0]
+    roll_analytic = [step_response(zeta_r, wn_r, (k + 1) * dt) for k in range(len(roll))]
+    assert max(abs(a - b) for a, b in zip(roll, roll_analytic, strict=True)) < 5e-3
+    assert max(roll) <= 1.0 + 1e-6
+    # Pitch tilts the thrust: the vehicle accelerates towards +x; roll moves nothing planar.
+    assert v.velocity_m_s[0] > 0.0 and v.position_m[1] == 0.0
+
+
+def test_yaw_integrates_the_yaw_rate_command() -> None:
+    v = Vehicle(quiet(command_delay_steps=0))
+    v.command(cmd(hover_u(v), yaw_rate=0.5))
+    v.step_to(5.0)
+    # First-order rate response, time constant 1 / kd_yaw = 0.3 s (aa §6.9): after 5 s the
+    # rate has converged and yaw lags the integrated command by about rate × 0.3 s.
+    assert v.attitude_rate_rad_s[2] == pytest.approx(0.5, abs=1e-3)
+    assert v.attitude_rad[2] == pytest.approx(0.5 * 5.0 - 0.5 / 3.33, abs=0.02)
+
+
+def test_command_delay_shifts_the_response() -> None:
+    def run(delay: int) -> list[float]:
+        v = Vehicle(quiet(command_delay_steps=delay))
+        v.command(cmd(hover_u(v)))
+        v.step_to(0.2)
+        v.command(cmd(hover_u(v), pitch=0.1))
+        out = []
+        for k in range(1, 601):
+            v.step_to(0.2 + k * v.dt_s)
+            out.append(v.attitude_rad[1])
+        return out
+
+    prompt, delayed = run(0), run(50)
+    # pymunk moves the angle with the rate from before the step, so the response shows from
+    # the second step after the command reaches the autopilot.
+    assert all(p == 0.0 for p in delayed[:51]) and prompt[1] > 0.0 and delayed[51] > 0.0
+    assert delayed[50:] == prompt[:-50]
+
+
+def test_tilt_and_thrust_commands_are_clamped() -> None:
+    v = Vehicle(quiet(command_delay_steps=0))
+    v.command(cmd(500.0, pitch=1.4))
+    v.step_to(3.0)
+    assert v.attitude_rad[1] == pytest.approx(v.config.max_tilt_command_rad, abs=1e-3)
+    assert v.thrust_n == pytest.approx(v.config.mass_kg * v.thrust_gain_m_s2 * 100.0)
+    with pytest.raises(ValueError, match="thrust_normalised"):
+        v.command(cmd(math.nan))
+
+
+# ---------------------------------------------------------------------------- battery, kt
+
+def test_battery_drains_and_kt_follows_voltage() -> None:
+    battery = BatteryConfig(capacity_ah=0.05)
+    v = Vehicle(replace(VehicleConfig(), battery=battery, command_delay_steps=0))
+    kt0, volts0, pct0 = v.thrust_gain_m_s2, v.battery_voltage_v, v.battery_percent
+    assert (kt0, pct0) == (pytest.approx(0.18), 100.0)
+    v.command(cmd(hover_u(v)))
+    charge_as = 0.0
+    for k in range(1, 1001):
+        v.step_to(k * v.dt_s)
+        assert v.battery_current_a == pytest.approx(
+            battery.idle_current_a + battery.current_per_thrust_a_n * v.thrust_n)
+        charge_as += v.battery_current_a * v.dt_s
+    # Coulomb counting: the charge drawn is the integrated current.
+    drawn = 100.0 * charge_as / (3600.0 * battery.capacity_ah)
+    assert pct0 - v.battery_percent == pytest.approx(drawn, rel=1e-9)
+    for t in (10.0, 20.0):
+        v.command(cmd(hover_u(v)))
+        v.step_to(t)
+    volts, pct = v.battery_voltage_v, v.battery_percent
+    assert pct < pct0 - 50.0 and volts < volts0
+    expected_v = (battery.open_circuit_voltage_v(pct / 100.0)
+                  - v.battery_current_a * battery.internal_resistance_ohm)
+    assert volts == pytest.approx(expected_v)
+    assert v.thrust_gain_m_s2 == pytest.approx(0.18 * (volts / battery.full_voltage_v) ** 2)
+    assert v.thrust_gain_m_s2 < kt0
+    sig = v.signals()
+    assert sig["battery.percent"] == pct and sig["battery.voltage"] == volts
+
+
+def test_current_scales_with_thrust_and_battery_can_be_set() -> None:
+    v = Vehicle(quiet(command_delay_steps=0))
+    v.command(cmd(40.0))
+    v.step_to(0.01)
+    low = v.battery_current_a
+    v.command(cmd(80.0))
+    v.step_to(0.02)
+    high = v.battery_current_a
+    idle = v.config.battery.idle_current_a
+    assert high - idle == pytest.approx(2.0 * (low - idle))
+    v.set_battery_percent(30.0)
+    assert v.battery_percent == 30.0
+    with pytest.raises(ValueError):
+        v.set_battery_percent(120.0)
+
+
+def test_attached_payload_lowers_the_effective_thrust_gain() -> None:
+    """A package jointed to the body: the thrust is unchanged, the mass the physics moves
+    grows, so the gain the IMU sees (aa §6.7's eq. 11) drops by m / (m + m_payload)."""
+    v = Vehicle(quiet(command_delay_steps=0))
+    payload = pymunk.Body(0.15, 1e-4)
+    payload.position = v.body.position + (0.0, -0.3)
+    joint = pymunk.PivotJoint(v.body, payload, v.body.position + (0.0, -0.3))
+    v.space.add(payload, pymunk.Circle(payload, 0.02), joint)
+    u = hover_u(v)
+    v.command(cmd(u))
+    v.step_to(0.5)
+    imu = v.imu()
+    kt_seen = (imu.body_accel_m_s2[2] + G * math.cos(imu.roll_rad) * math.cos(imu.pitch_rad)) / u
+    m = v.config.mass_kg
+    assert kt_seen == pytest.approx(v.thrust_gain_m_s2 * m / (m + 0.15), rel=1e-3)
+    assert v.velocity_m_s[2] < 0.0  # hover thrust for the bare vehicle: it sinks
+
+
+# ---------------------------------------------------------------------------- IMU
+
+def test_imu_reads_plus_g_in_hover_and_feels_a_push() -> None:
+    v = Vehicle(quiet())
+    v.command(cmd(hover_u(v)))
+    v.step_to(1.0)
+    sample = v.imu()
+    assert sample.specific_force_m_s2 == pytest.approx((0.0, 0.0, G), abs=1e-6)
+    assert sample.body_accel_m_s2 == pytest.approx((0.0, 0.0, 0.0), abs=1e-6)
+    push_n = (6.0, 3.0)
+    v.body.apply_force_at_world_point(push_n, v.body.position)
+    v.step_to(1.001)
+    m = v.config.mass_kg
+    f = v.imu().specific_force_m_s2
+    assert f[0] == pytest.approx(push_n[0] / m, abs=1e-6)
+    assert f[2] == pytest.approx(G + push_n[1] / m, abs=1e-6)
+    v.step_to(1.002)  # the push lasted one step
+    assert v.imu().specific_force_m_s2[0] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_imu_body_frame_when_pitched() -> None:
+    v = Vehicle(quiet(command_delay_steps=0, start_position_m=(0.0, 5.0)))
+    v.command(cmd(hover_u(v), pitch=0.2))
+    v.step_to(3.0)  # settled: the only specific force is thrust along body z
+    _, pitch, _ = v.attitude_rad
+    f = v.imu().specific_force_m_s2
+    assert pitch == pytest.approx(0.2, abs=1e-4)
+    assert f == pytest.approx((0.0, 0.0, v.thrust_n / v.config.mass_kg), abs=1e-6)
+    ax, _, az = v.acceleration_m_s2
+    assert ax == pytest.approx(v.thrust_n / v.config.mass_kg * math.sin(pitch), abs=1e-6)
+    assert az == pytest.approx(v.thrust_n / v.config.mass_kg * math.cos(pitch) - G, abs=1e-6)
+
+
+def test_imu_feels_the_ground_contact() -> None:
+    """Resting disarmed on a static floor: the contact force holds the weight, so the
+    accelerometer reads +g, not the free-fall zero."""
+    space = pymunk.Space()
+    space.gravity = (0.0, -G)
+    floor = pymunk.Segment(space.static_body, (-5.0, 0.0), (5.0, 0.0), 0.0)
+    floor.friction = 1.0
+    space.add(floor)
+    v = Vehicle(quiet(armed_at_start=False, start_position_m=(0.0, 0.1)), space=space)
+    v.step_to(1.0)
+    readings = []
+    for k in range(1, 101):
+        v.step_to(1.0 + k * v.dt_s)
+        readings.append(v.imu().specific_force_m_s2[2])
+    assert sum(readings) / len(readings) == pytest.approx(G, rel=0.02)
+    assert abs(v.velocity_m_s[2]) < 0.05
+
+
+def test_imu_bias_and_noise_are_seeded() -> None:
+    config = VehicleConfig(battery=STIFF_BATTERY)
+    a, b, c = Vehicle(config, seed=7), Vehicle(config, seed=7), Vehicle(config, seed=8)
+    assert a.attitude_bias_rad == b.attitude_bias_rad != c.attitude_bias_rad
+    for bias in (*a.attitude_bias_rad, *c.attitude_bias_rad):
+        assert 0.4 * math.pi / 180 <= abs(bias) <= 0.6 * math.pi / 180
+    fixed = Vehicle(replace(config, imu=ImuConfig(attitude_bias_rad=(0.01, -0.02))))
+    assert fixed.attitude_bias_rad == (0.01, -0.02)
+    # Reading often or rarely does not change what is read.
+    for k in range(1, 201):
+        a.step_to(k * 0.001)
+        a.imu()
+    b.step_to(0.2)
+    assert a.imu() == b.imu() and a.imu() is a.imu()
+    c.step_to(0.2)
+    assert c.imu() != a.imu()
+    # The noise has the configured spread around the biased truth.
+    pitch_errors, fz = [], []
+    for k in range(1, 1001):
+        b.step_to(0.2 + k * 0.001)
+        sample = b.imu()
+        pitch_errors.append(sample.pitch_rad - b.attitude_rad[1] - b.attitude_bias_rad[1])
+        fz.append(sample.specific_force_m_s2[2])
+    mean = sum(pitch_errors) / len(pitch_errors)
+    std = math.sqrt(sum((e - mean) ** 2 for e in pitch_errors) / len(pitch_errors))
+    assert abs(mean) < 3e-4 and std == pytest.approx(0.001, rel=0.1)
+    fz_mean = sum(fz) / len(fz)
+    fz_std = math.sqrt(sum((x - fz_mean) ** 2 for x in fz) / len(fz))
+    assert fz_mean == pytest.approx(G, abs=0.01) and fz_std == pytest.approx(0.05, rel=0.1)
+
+
+# ---------------------------------------------------------------------------- switch, signals
+
+def test_manual_mode_ignores_sdk_commands() -> None:
+    v = Vehicle(quiet(command_delay_steps=0, sdk_mode_at_start=False))
+    z0 = v.position_m[2]
+    v.command(cmd(90.0, pitch=0.3, roll=-0.2, yaw_rate=1.0))
+    v.step_to(2.0)
+    assert v.attitude_rad == (0.0, 0.0, 0.0)
+    assert abs(v.position_m[2] - z0) < 1e-6
+    assert v.signals()["autopilot.sdk_mode"] is False
+    v.set_sdk_mode(True)  # the pilot hands back: the last SDK command applies
+    v.step_to(3.0)
+    assert v.attitude_rad[1] > 0.25 and v.position_m[2] > z0 + 1.0
+
+
+def test_signals_are_standard_and_typed() -> None:
+    v = Vehicle(quiet())
+    v.step_to(0.05)
+    values = v.signals()
+    assert tuple(values) == SIGNAL_NAMES
+    for name, value in values.items():
+        spec = STANDARD_SIGNALS[name]
+        if spec.type is SignalType.BOOL:
+            assert isinstance(value, bool)
+        else:
+            assert isinstance(value, float) and not isinstance(value, bool)
+    assert values["pose.y"] == 0.0 and values["velocity.y"] == 0.0
+    assert values["pose.z"] == pytest.approx(1.0, abs=1e-6)
+    assert values["autopilot.armed"] is True
+
+
+def test_step_to_takes_whole_steps() -> None:
+    v = Vehicle(quiet())
+    assert v.step_to(0.0105) == 10
+    assert v.step_index == 10 and v.time_s == pytest.approx(0.010)
+    assert v.step_to(0.0105) == 0
+    assert v.step_to(0.011) == 1
+    with pytest.raises(ValueError, match="step back"):
+        v.step_to(0.005)
+
+
+def test_same_seed_and_inputs_are_bit_identical() -> None:
+    def run(seed: int) -> tuple[tuple[float, ...], object]:
+        space = pymunk.Space()
+        space.gravity = (0.0, -G)
+        box = pymunk.Body(0.5, 0.01)
+        box.position = (0.6, 0.9)
+        space.add(box, pymunk.Poly.create_box(box, (0.1, 0.1)))
+        space.add(pymunk.Segment(space.static_body, (-5.0, 0.0), (5.0, 0.0), 0.0))
+        v = Vehicle(VehicleConfig(), seed=seed, space=space)
+        for k in range(1, 101):
+            u = hover_u(v) * (1.0 + 0.05 * math.sin(k * 0.3))
+            v.command(cmd(u, pitch=0.1 * math.sin(k * 0.1), roll=0.05, yaw_rate=0.2))
+            v.step_to(k * 0.02)
+        return v.state_snapshot() + (box.position.x, box.position.y), v.imu()
+
+    assert run(3) == run(3)
+    assert run(3)[1] != run(4)[1]
+
+
+@pytest.mark.parametrize("changes", [
+    {"mass_kg": 0.0}, {"moment_kg_m2": -1.0}, {"kt_nominal_m_s2": math.inf},
+    {"command_delay_steps": -1}, {"command_delay_steps": 1.5}, {"thrust_range": (50.0, 10.0)},
+    {"max_tilt_command_rad": 2.0}, {"physics_rate_hz": 0.0}, {"size_m": (0.5,)},
+])
+def test_bad_config_is_refused(changes: dict[str, object]) -> None:
+    with pytest.raises(ValueError):
+        replace(VehicleConfig(), **changes)  # type: ignore[arg-type]
+
+
+def test_bad_battery_and_imu_config_is_refused() -> None:
+    with pytest.raises(ValueError):
+        BatteryConfig(cell_full_v=3.0)
+    with pytest.raises(ValueError):
+        BatteryConfig(cells=0)
+    with pytest.raises(ValueError):
+        ImuConfig(accel_noise_std_m_s2=-1.0)
+    with pytest.raises(ValueError):
+        ImuConfig(attitude_bias_rad=(0.1, math.nan))
+
+
+def test_default_moment_is_the_box() -> None:
+    cfg = VehicleConfig()
+    assert cfg.moment == pytest.approx(2.9 * (0.65 ** 2 + 0.15 ** 2) / 12)
+    v = Vehicle(cfg)
+    assert v.body.mass == 2.9 and v.body.moment == pytest.approx(cfg.moment)
+    assert Vehicle(replace(cfg, moment_kg_m2=0.2)).body.moment == pytest.approx(0.2)
+
+
+def test_thrust_gain_estimator_recovers_the_true_gain() -> None:
+    """The estimator of paper eq. 11-12 (aa §6.7), fed at the 20 ms mission rate from the
+    noisy, biased IMU, converges to the vehicle's true kt (which sags with the battery)."""
+    from missionlang.estimation.config import ThrustGainConfig
+    from missionlang.estimation.thrust_gain import ThrustGainEstimator
+
+    v = Vehicle(VehicleConfig(), seed=11)  # default 20-step (one 20 ms tick) command delay
+    estimator = ThrustGainEstimator(ThrustGainConfig(kt_initial=0.16, delay_ticks=1))
+    u = hover_u(v)
+    for k in range(1, 501):
+        v.command(cmd(u))
+        t = k * 0.02
+        v.step_to(t)
+        imu = v.imu()
+        estimator.update(t, imu.roll_rad, imu.pitch_rad, imu.body_accel_m_s2)
+        estimator.record_command(t, u)
+    assert estimator.kt == pytest.approx(v.thrust_gain_m_s2, rel=0.01)
+    assert v.thrust_gain_m_s2 < 0.18  # the pack sags under the hover current
