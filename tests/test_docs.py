@@ -12,7 +12,7 @@ REPO = Path(__file__).resolve().parent.parent
 def _codes_in_source() -> set[str]:
     codes: set[str] = set()
     for path in (REPO / "src" / "missionlang").rglob("*.py"):
-        codes.update(re.findall(r"\"(ML[1-4]\d\d)\"", path.read_text(encoding="utf-8")))
+        codes.update(re.findall(r"\"(ML[1-5]\d\d)\"", path.read_text(encoding="utf-8")))
     return codes
 
 

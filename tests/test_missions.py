@@ -1,5 +1,6 @@
-"""Every file in missions/ is a fixture: it validates, names its schema, and a plain JSON Schema
-validator (check-jsonschema) accepts it too."""
+"""Every mission in missions/ is a fixture: it validates, names its schema, and a plain JSON
+Schema validator (check-jsonschema) accepts it too. World files (a top-level 'world' key and no
+'missionlang', as ``missionlang validate`` tells them apart) are checked in tests/test_world.py."""
 
 from __future__ import annotations
 
@@ -11,9 +12,10 @@ from pathlib import Path
 import pytest
 
 from missionlang.compiler import compile_file
+from missionlang.sim.world import is_world_file
 
 REPO = Path(__file__).resolve().parent.parent
-MISSIONS = sorted((REPO / "missions").rglob("*.yaml"))
+MISSIONS = sorted(p for p in (REPO / "missions").rglob("*.yaml") if not is_world_file(p))
 
 
 def _id(p: Path) -> str:

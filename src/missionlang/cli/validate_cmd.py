@@ -1,4 +1,8 @@
-"""``missionlang validate PATH...``: check mission files and report every problem."""
+"""``missionlang validate PATH...``: check mission and world files and report every problem.
+
+A YAML file whose top-level mapping has the key ``world`` and not ``missionlang`` is a
+simulation world (missionlang.sim.world.is_world_data); every other file is a mission.
+"""
 
 from __future__ import annotations
 
@@ -20,7 +24,8 @@ class Format(str, Enum):
 def register(app: typer.Typer) -> None:
     @app.command("validate")
     def validate(
-        paths: Annotated[list[Path], typer.Argument(help="Mission files or folders of them.")],
+        paths: Annotated[list[Path], typer.Argument(
+            help="Mission or world files, or folders of them.")],
         fmt: Annotated[Format, typer.Option("--format", "-f", help="Output format.")
                        ] = Format.text,
         sets: Annotated[list[str] | None, typer.Option(
@@ -29,15 +34,22 @@ def register(app: typer.Typer) -> None:
         quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print problems only.")
                          ] = False,
     ) -> None:
-        """Check mission files: YAML, schema, behaviors, params, guards, references."""
+        """Check mission files (YAML, schema, behaviors, params, guards, references) and
+        world files (a top-level 'world' key: schema, units, ranges, distributions)."""
         from missionlang.compiler import compile_file
         from missionlang.diagnostics import Severity, render_github, render_json, render_text
+        from missionlang.sim.world import is_world_file, validate_world
 
         overrides = parse_sets(sets or [])
         files = yaml_files(existing_paths(paths))
         diagnostics = []
         bad_files = 0
         for f in files:
+            if is_world_file(f):
+                problems = validate_world(f)
+                diagnostics.extend(problems)
+                bad_files += bool(problems)
+                continue
             result = compile_file(f, overrides=overrides)
             diagnostics.extend(result.diagnostics)
             if not result.ok:
