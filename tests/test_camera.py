@@ -1,0 +1,244 @@
+"""The simulated camera: rendered and analytic modes agree, field of view, occlusion, drop-outs,
+determinism, and a rendered frame written to PNG."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from missionlang.control.visual_servo import marker_in_vehicle_frame
+from missionlang.sim.camera import (
+    AnalyticCamera,
+    AnalyticNoise,
+    Marker,
+    PinholeIntrinsics,
+    Rectangle,
+    RenderedCamera,
+    look_at,
+)
+
+INTR = PinholeIntrinsics.from_fov(640, 480, math.radians(60.0))
+EXACT = AnalyticNoise(position_noise_m=0.0, orientation_noise_rad=0.0)
+
+
+def wall_pose(position_m: list[float], yaw_rad: float = 0.0) -> np.ndarray:
+    """A pose on a wall facing -y (towards a camera at y < 0) turned by ``yaw_rad`` about z:
+    K's z out of the face, K's y up the wall (world z)."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    z = np.array([-s, -c, 0.0])
+    y = np.array([0.0, 0.0, 1.0])
+    pose = np.eye(4)
+    pose[:3, :3] = np.column_stack([np.cross(y, z), y, z])
+    pose[:3, 3] = position_m
+    return pose
+
+
+def truth(marker: Marker, camera_pose: np.ndarray) -> np.ndarray:
+    return np.linalg.inv(camera_pose) @ marker.pose
+
+
+# (marker id, side m, camera distance m, marker yaw rad, lateral offset m)
+SCENES = [
+    (0, 0.10, 0.5, 0.0, 0.0),
+    (7, 0.10, 1.0, 0.7, 0.15),
+    (12, 0.15, 1.0, 0.4, -0.1),
+    (23, 0.15, 1.5, -0.3, 0.2),
+    (31, 0.20, 1.5, 0.2, 0.3),
+    (49, 0.20, 2.0, -0.5, -0.3),
+]
+
+
+@pytest.mark.parametrize(("marker_id", "side_m", "distance_m", "yaw_rad", "offset_m"), SCENES)
+def test_rendered_and_analytic_agree_within_1cm(marker_id: int, side_m: float,
+                                                distance_m: float, yaw_rad: float,
+                                                offset_m: float) -> None:
+    marker = Marker(marker_id, side_m, wall_pose([offset_m, 0.0, 1.0 + offset_m / 2], yaw_rad))
+    camera_pose = look_at([0.0, -distance_m, 1.0], [0.0, 0.0, 1.0])
+    rendered = RenderedCamera(INTR, seed=3).detect(0.5, [marker], camera_pose)
+    exact = AnalyticCamera(INTR, seed=3, noise=EXACT).detect(0.5, [marker], camera_pose)
+    noisy = AnalyticCamera(INTR, seed=3).detect(0.5, [marker], camera_pose)
+    assert [d.marker_id for d in rendered] == [marker_id]
+    assert [d.marker_id for d in exact] == [marker_id]
+    assert [d.marker_id for d in noisy] == [marker_id]
+    true_t = truth(marker, camera_pose)
+    np.testing.assert_allclose(exact[0].transform_c_k, true_t, atol=1e-12)
+    assert np.linalg.norm(rendered[0].translation_c_k_m - exact[0].translation_c_k_m) < 0.01
+    assert np.linalg.norm(rendered[0].translation_c_k_m - noisy[0].translation_c_k_m) < 0.01
+    # same orientation (a few degrees), same corners (about a pixel)
+    relative = rendered[0].rotation_c_k.T @ exact[0].rotation_c_k
+    angle = math.acos(max(-1.0, min(1.0, (np.trace(relative) - 1.0) / 2.0)))
+    assert angle < math.radians(5.0)
+    np.testing.assert_allclose(rendered[0].corners_px, exact[0].corners_px, atol=1.5)
+
+
+def test_several_markers_ids_and_frame_chain() -> None:
+    markers = [Marker(i, 0.15, wall_pose([x, 0.0, 1.0])) for i, x in
+               ((4, -0.4), (9, 0.0), (2, 0.4))]
+    camera_pose = look_at([0.0, -1.2, 1.0], [0.0, 0.0, 1.0])
+    rendered = RenderedCamera(INTR).detect(0.0, markers, camera_pose)
+    analytic = AnalyticCamera(INTR).detect(0.0, markers, camera_pose)
+    assert [d.marker_id for d in rendered] == [2, 4, 9]
+    assert [d.marker_id for d in analytic] == [2, 4, 9]
+    for r, a in zip(rendered, analytic, strict=True):
+        assert np.linalg.norm(r.translation_c_k_m - a.translation_c_k_m) < 0.01
+    # the visual servo's chain: a level forward camera (its FORWARD_CAMERA mounting) 1.2 m in
+    # front of marker 9 sees it 1.2 m ahead, facing back at the vehicle (yaw pi/2 with the
+    # world-aligned vehicle frame looking along +y)
+    marker_9 = marker_in_vehicle_frame(rendered[2].transform_c_k, 0.0, 0.0, math.pi / 2)
+    assert marker_9.x_m == pytest.approx(0.0, abs=0.01)
+    assert marker_9.y_m == pytest.approx(1.2, abs=0.01)
+    assert marker_9.z_m == pytest.approx(0.0, abs=0.01)
+
+
+@pytest.mark.parametrize("camera", ["analytic", "rendered"])
+def test_outside_fov_or_behind_is_not_detected(camera: str) -> None:
+    cam = RenderedCamera(INTR) if camera == "rendered" else AnalyticCamera(INTR)
+    marker = Marker(5, 0.15, wall_pose([0.0, 0.0, 1.0]))
+    ahead = look_at([0.0, -1.0, 1.0], [0.0, 0.0, 1.0])
+    assert [d.marker_id for d in cam.detect(0.0, [marker], ahead)] == [5]
+    aside = look_at([0.0, -1.0, 1.0], [-5.0, 0.0, 1.0])  # marker 79 deg off the axis
+    assert cam.detect(0.0, [marker], aside) == []
+    away = look_at([0.0, -1.0, 1.0], [0.0, -2.0, 1.0])  # marker behind the camera
+    assert cam.detect(0.0, [marker], away) == []
+    behind_wall = look_at([0.0, 1.0, 1.0], [0.0, 0.0, 1.0])  # sees the back of the sheet
+    assert cam.detect(0.0, [marker], behind_wall) == []
+
+
+def test_analytic_range_and_size_limits() -> None:
+    marker = Marker(5, 0.10, wall_pose([0.0, 0.0, 1.0]))
+    near = AnalyticCamera(INTR, noise=AnalyticNoise(max_range_m=1.5))
+    assert near.detect(0.0, [marker], look_at([0.0, -1.4, 1.0], [0.0, 0.0, 1.0]))
+    assert near.detect(0.0, [marker], look_at([0.0, -1.6, 1.0], [0.0, 0.0, 1.0])) == []
+    small = AnalyticCamera(INTR, noise=AnalyticNoise(min_side_px=60.0))  # it is 55 px
+    assert small.detect(0.0, [marker], look_at([0.0, -1.0, 1.0], [0.0, 0.0, 1.0])) == []
+
+
+@pytest.mark.parametrize("camera", ["analytic", "rendered"])
+def test_occlusion_by_a_rectangle_and_by_another_marker(camera: str) -> None:
+    marker = Marker(5, 0.15, wall_pose([0.0, 0.0, 1.0]))
+    wall = Rectangle(wall_pose([0.0, 0.001, 1.0]), 2.0, 2.0)  # the marker is printed on it
+    board = Rectangle(wall_pose([0.0, -0.5, 1.0]), 0.4, 0.4)  # between camera and marker
+    camera_pose = look_at([0.0, -1.0, 1.0], [0.0, 0.0, 1.0])
+
+    def make(occluders: list[Rectangle]) -> AnalyticCamera | RenderedCamera:
+        if camera == "rendered":
+            return RenderedCamera(INTR, occluders=occluders)
+        return AnalyticCamera(INTR, occluders=occluders)
+
+    assert [d.marker_id for d in make([wall]).detect(0.0, [marker], camera_pose)] == [5]
+    assert make([wall, board]).detect(0.0, [marker], camera_pose) == []
+    front = Marker(6, 0.2, wall_pose([0.0, -0.3, 1.0]))
+    seen = make([wall]).detect(0.0, [marker, front], camera_pose)
+    assert [d.marker_id for d in seen] == [6]
+
+
+def test_dropout_probability_extremes() -> None:
+    markers = [Marker(i, 0.15, wall_pose([x, 0.0, 1.0])) for i, x in
+               ((1, -0.3), (2, 0.0), (3, 0.3))]
+    camera_pose = look_at([0.0, -1.2, 1.0], [0.0, 0.0, 1.0])
+    never = AnalyticCamera(INTR, noise=AnalyticNoise(dropout_probability=1.0))
+    always = AnalyticCamera(INTR, noise=AnalyticNoise(dropout_probability=0.0))
+    half = AnalyticCamera(INTR, noise=AnalyticNoise(dropout_probability=0.5))
+    times = [k * 0.01 for k in range(200)]
+    assert all(never.detect(t, markers, camera_pose) == [] for t in times)
+    assert all(len(always.detect(t, markers, camera_pose)) == 3 for t in times)
+    seen = sum(len(half.detect(t, markers, camera_pose)) for t in times)
+    assert 0.4 * 600 < seen < 0.6 * 600
+
+
+def test_analytic_noise_has_the_configured_spread() -> None:
+    marker = Marker(1, 0.15, wall_pose([0.0, 0.0, 1.0]))
+    camera_pose = look_at([0.0, -1.0, 1.0], [0.0, 0.0, 1.0])
+    cam = AnalyticCamera(INTR, seed=11, noise=AnalyticNoise(position_noise_m=0.004))
+    errors = np.array([cam.detect(k * 0.01, [marker], camera_pose)[0].translation_c_k_m
+                       for k in range(400)]) - truth(marker, camera_pose)[:3, 3]
+    np.testing.assert_allclose(errors.std(axis=0), 0.004, rtol=0.15)
+    np.testing.assert_allclose(errors.mean(axis=0), 0.0, atol=0.001)
+
+
+@pytest.mark.parametrize("camera", ["analytic", "rendered"])
+def test_deterministic_per_seed_and_time(camera: str) -> None:
+    markers = [Marker(3, 0.15, wall_pose([0.1, 0.0, 1.0], 0.3)),
+               Marker(8, 0.1, wall_pose([-0.2, 0.0, 1.1]))]
+    camera_pose = look_at([0.05, -1.1, 1.02], [0.0, 0.0, 1.0])
+
+    def run(seed: int, t_s: float) -> list[np.ndarray]:
+        cam = RenderedCamera(INTR, seed=seed) if camera == "rendered" else \
+            AnalyticCamera(INTR, seed=seed)
+        cam.detect(0.123, markers, camera_pose)  # history does not matter
+        return [np.concatenate([d.rotation_c_k.ravel(), d.translation_c_k_m, d.corners_px.ravel()])
+                for d in cam.detect(t_s, markers, camera_pose)]
+
+    first, again, other_seed = run(1, 0.5), run(1, 0.5), run(2, 0.5)
+    assert len(first) == 2
+    for a, b in zip(first, again, strict=True):
+        assert np.array_equal(a, b)
+    assert any(not np.array_equal(a, b) for a, b in zip(first, other_seed, strict=True))
+    if camera == "rendered":
+        cam = RenderedCamera(INTR, seed=1)
+        assert np.array_equal(cam.render(0.5, markers, camera_pose),
+                              RenderedCamera(INTR, seed=1).render(0.5, markers, camera_pose))
+        assert not np.array_equal(cam.render(0.5, markers, camera_pose),
+                                  cam.render(0.6, markers, camera_pose))
+
+
+def test_rendered_frame_writes_to_png(tmp_path: Path) -> None:
+    import cv2
+
+    marker = Marker(7, 0.15, wall_pose([0.1, 0.0, 1.1]))
+    wall = Rectangle(wall_pose([0.0, 0.001, 1.0]), 1.2, 0.8)  # the marker is printed on it
+    camera_pose = look_at([-0.5, -0.7, 1.0], [0.0, 0.0, 1.0])  # from the left, obliquely
+    cam = RenderedCamera(INTR, seed=0, occluders=[wall])
+    image = cam.render(0.0, [marker], camera_pose)
+    assert image.shape == (480, 640) and image.dtype == np.uint8
+    for path in (tmp_path / "frame.png", Path("/tmp/camera_frame.png")):
+        assert cv2.imwrite(str(path), image)
+    back = cv2.imread(str(tmp_path / "frame.png"), cv2.IMREAD_GRAYSCALE)
+    assert np.array_equal(back, image)
+    assert [d.marker_id for d in cam.detect_image(back, [marker])] == [7]
+    # in perspective: seen from the left, the marker's near (left) edge is the taller one
+    corners = cam.detect_image(back, [marker])[0].corners_px
+    left_px = corners[3, 1] - corners[0, 1]
+    right_px = corners[2, 1] - corners[1, 1]
+    assert left_px > 1.05 * right_px
+    # the wall fills its part of the frame evenly (no blending inside it)
+    assert abs(float(np.median(image[400:470, 20:200])) - cam.occluder_grey) <= 1.0
+
+
+def test_validation() -> None:
+    with pytest.raises(ValueError, match="unique"):
+        AnalyticCamera(INTR).detect(0.0, [Marker(1, 0.1, np.eye(4)), Marker(1, 0.1, np.eye(4))],
+                                    np.eye(4))
+    with pytest.raises(ValueError, match="ids 0-49"):
+        RenderedCamera(INTR).detect(0.0, [Marker(50, 0.1, np.eye(4))], np.eye(4))
+    with pytest.raises(ValueError, match="rigid"):
+        Marker(1, 0.1, 2.0 * np.eye(4))
+    with pytest.raises(ValueError, match="t_s"):
+        AnalyticCamera(INTR).detect(-1.0, [], np.eye(4))
+    with pytest.raises(ValueError, match="dropout_probability"):
+        AnalyticNoise(dropout_probability=1.5)
+    with pytest.raises(ValueError, match="horizontal_fov_rad"):
+        PinholeIntrinsics.from_fov(640, 480, math.pi)
+
+
+def test_intrinsics_from_fov() -> None:
+    assert INTR.fx_px == pytest.approx(320.0 / math.tan(math.radians(30.0)))
+    assert (INTR.cx_px, INTR.cy_px) == (319.5, 239.5)
+    assert INTR.project([[0.0, 0.0, 1.0]]).tolist() == [[319.5, 239.5]]
+
+
+def test_module_imports_no_cv2_until_rendering() -> None:
+    code = ("import sys\nimport missionlang.sim.camera, missionlang.sim.depth\n"
+            "from missionlang.sim.camera import AnalyticCamera, PinholeIntrinsics\n"
+            "AnalyticCamera(PinholeIntrinsics.from_fov(64, 48, 1.0)).detect(0.0, [], "
+            "__import__('numpy').eye(4))\n"
+            "print(sorted(m for m in ('cv2', 'pymunk', 'missionlang.interpreter') "
+            "if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60, check=True).stdout
+    assert out.strip() == "[]"
