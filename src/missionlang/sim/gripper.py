@@ -1,0 +1,216 @@
+"""The magnetic gripper at the arm's end effector (issue 5, item 3; docs/sim_manipulation.md).
+
+Owns :class:`MagneticGripper`, its :class:`GripperConfig` and :class:`MatingPlate` (a plate on
+a package body, in that body's frame). The gripper adds a small round pad at the end effector;
+after every physics step :meth:`MagneticGripper.update` checks, by distance along and across
+each registered plate, whether the pad is pressed on a plate (the momentary switch) and, when
+it lands within the lateral tolerance of the plate's centre, attaches the package with a rigid
+pair of constraints (a :class:`pymunk.PivotJoint` at the pad and a :class:`pymunk.GearJoint`
+that locks the relative angle). Each landing is one attach attempt, which fails with the
+configured probability drawn from the seed. :meth:`MagneticGripper.release` flips the polarity:
+the joints go and an impulse pushes the package away from the pad (and the pad back, equal and
+opposite). While attached, the package's mass acts on the arm and the vehicle through pymunk.
+
+Imports the standard library and pymunk; must not import the interpreter, the runner, the
+adapters, the CLI or cv2.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from dataclasses import dataclass
+
+import pymunk
+
+__all__ = ["GripperConfig", "MagneticGripper", "MatingPlate", "MAX_TOLERANCE_M"]
+
+MAX_TOLERANCE_M = 0.03  # the paper's mating plate takes up to 3 cm of position error
+
+
+@dataclass(frozen=True)
+class GripperConfig:
+    """The magnet, its tolerance and its failure model."""
+
+    tolerance_m: float = 0.02  # issue 5 item 3: default 2 cm, at most MAX_TOLERANCE_M
+    attach_failure_probability: float = 0.0
+    pad_radius_m: float = 0.015  # the magnet's face, as a collision circle (mine)
+    # How far beyond touching the pad still counts as pressed (mine: pymunk's contacts settle
+    # with about a millimetre of overlap or gap, so 2 mm rides over that).
+    contact_slop_m: float = 0.002
+    # The polarity flip's push (mine): 0.05 N·s sends a 150 g package off at ≈ 0.33 m/s.
+    release_impulse_n_s: float = 0.05
+    # The magnet's holding force; inf holds whatever the arm can lift (mine).
+    hold_force_n: float = math.inf
+    friction: float = 0.8  # the pad on a plate (mine)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.tolerance_m) and 0.0 < self.tolerance_m <= MAX_TOLERANCE_M):
+            raise ValueError(f"tolerance_m must be in (0, {MAX_TOLERANCE_M}], got "
+                             f"{self.tolerance_m!r}")
+        if not 0.0 <= self.attach_failure_probability <= 1.0:
+            raise ValueError(f"attach_failure_probability must be in [0, 1], got "
+                             f"{self.attach_failure_probability!r}")
+        for name in ("pad_radius_m",):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be positive, got {value!r}")
+        for name in ("contact_slop_m", "release_impulse_n_s", "friction"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be non-negative, got {value!r}")
+        if math.isnan(self.hold_force_n) or self.hold_force_n <= 0.0:
+            raise ValueError(f"hold_force_n must be positive, got {self.hold_force_n!r}")
+
+
+@dataclass(frozen=True)
+class MatingPlate:
+    """A mating plate on ``body``: its centre on the body's surface and its outward normal
+    (pointing away from the package, towards a gripper that lands on it), both in the body's
+    local frame, and its width along the surface."""
+
+    body: pymunk.Body
+    center_local_m: tuple[float, float]
+    width_m: float
+    normal_local: tuple[float, float] = (0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.width_m) and self.width_m > 0.0):
+            raise ValueError(f"width_m must be positive, got {self.width_m!r}")
+        if math.hypot(*self.normal_local) == 0.0:
+            raise ValueError("normal_local must not be zero")
+
+    @classmethod
+    def on_top(cls, body: pymunk.Body, height_m: float, width_m: float) -> MatingPlate:
+        """A plate centred on the top face of a box of ``height_m`` centred on ``body``."""
+        return cls(body, (0.0, height_m / 2), width_m, (0.0, 1.0))
+
+    def offsets_m(self, point_world: pymunk.Vec2d) -> tuple[float, float]:
+        """(along, across): ``point_world`` relative to the plate's centre, along the plate
+        and along its outward normal."""
+        local = self.body.world_to_local(point_world)
+        nx, ny = self.normal_local
+        norm = math.hypot(nx, ny)
+        nx, ny = nx / norm, ny / norm
+        dx, dy = local.x - self.center_local_m[0], local.y - self.center_local_m[1]
+        across = dx * nx + dy * ny
+        along = dx * ny - dy * nx  # the tangent is the normal turned clockwise
+        return along, across
+
+    def normal_world(self) -> pymunk.Vec2d:
+        return pymunk.Vec2d(*self.normal_local).normalized().rotated(self.body.angle)
+
+
+class MagneticGripper:
+    """A magnet pad on ``body`` at ``tip_local_m`` (for the arm: ``arm.end_effector_body``
+    and ``arm.end_effector_local_m``). Call :meth:`update` after every physics step."""
+
+    def __init__(self, space: pymunk.Space, body: pymunk.Body, tip_local_m: tuple[float, float],
+                 config: GripperConfig | None = None, *, seed: int = 0) -> None:
+        self.config = config if config is not None else GripperConfig()
+        self.space = space
+        self.body = body
+        self.tip_local_m = (float(tip_local_m[0]), float(tip_local_m[1]))
+        self.seed = int(seed)
+        self._rng = random.Random(self.seed)
+        self.pad = pymunk.Circle(body, self.config.pad_radius_m, self.tip_local_m)
+        self.pad.friction = self.config.friction
+        others = [s for s in body.shapes if s is not self.pad]
+        if others:  # the pad collides with what the body's own shapes collide with
+            self.pad.filter = others[0].filter
+        space.add(self.pad)
+        self.plates: list[MatingPlate] = []
+        self._switch = False
+        self._pressed_plate: MatingPlate | None = None
+        self._armed_for_attempt = True  # a new landing (switch rising) is a new attempt
+        self._joints: tuple[pymunk.Constraint, ...] = ()
+        self._attached: MatingPlate | None = None
+        self.attach_attempts = 0
+        self.attach_failures = 0
+
+    def add_plate(self, plate: MatingPlate) -> None:
+        self.plates.append(plate)
+
+    # ------------------------------------------------------------------ read-out
+
+    def tip_world_m(self) -> tuple[float, float]:
+        p = self.body.local_to_world(self.tip_local_m)
+        return float(p.x), float(p.y)
+
+    @property
+    def switch_pressed(self) -> bool:
+        """The momentary switch: True while the pad is pressed on a mating plate."""
+        return self._switch
+
+    @property
+    def attached(self) -> bool:
+        return self._attached is not None
+
+    @property
+    def attached_body(self) -> pymunk.Body | None:
+        return self._attached.body if self._attached is not None else None
+
+    # ------------------------------------------------------------------ stepping
+
+    def _pressed_on(self) -> tuple[MatingPlate, float] | None:
+        """The plate the pad is pressed on and the pad's offset along it, or None."""
+        tip = self.body.local_to_world(self.tip_local_m)
+        reach = self.config.pad_radius_m + self.config.contact_slop_m
+        for plate in self.plates:
+            along, across = plate.offsets_m(tip)
+            if abs(along) <= plate.width_m / 2 and -self.config.contact_slop_m <= across <= reach:
+                return plate, along
+        return None
+
+    def update(self) -> None:
+        """Read the switch and attach on a new landing within the tolerance (after a step)."""
+        found = self._pressed_on()
+        if self._attached is not None:
+            self._switch = True  # the package is held against the pad
+            return
+        self._switch = found is not None
+        if found is None:
+            self._armed_for_attempt = True
+            self._pressed_plate = None
+            return
+        plate, along = found
+        if plate is not self._pressed_plate:
+            self._armed_for_attempt = True
+        self._pressed_plate = plate
+        if not self._armed_for_attempt or abs(along) > self.config.tolerance_m:
+            return
+        self._armed_for_attempt = False
+        self.attach_attempts += 1
+        if self._rng.random() < self.config.attach_failure_probability:
+            self.attach_failures += 1
+            return
+        self._attach(plate)
+
+    def _attach(self, plate: MatingPlate) -> None:
+        tip = self.body.local_to_world(self.tip_local_m)
+        pivot = pymunk.PivotJoint(self.body, plate.body, tip)
+        gear = pymunk.GearJoint(self.body, plate.body, plate.body.angle - self.body.angle, 1.0)
+        for joint in (pivot, gear):
+            joint.collide_bodies = False
+            joint.max_force = self.config.hold_force_n
+        self._joints = (pivot, gear)
+        self.space.add(*self._joints)
+        self._attached = plate
+
+    def release(self) -> bool:
+        """Flip the polarity: remove the joints and push the package away from the pad along
+        the plate's inward normal (the pad gets the opposite impulse). Returns whether a
+        package was attached. The gripper attaches again only after a new landing."""
+        plate = self._attached
+        if plate is None:
+            return False
+        self.space.remove(*self._joints)
+        self._joints = ()
+        self._attached = None
+        self._armed_for_attempt = False
+        self._pressed_plate = plate
+        tip = self.body.local_to_world(self.tip_local_m)
+        impulse = -plate.normal_world() * self.config.release_impulse_n_s
+        plate.body.apply_impulse_at_world_point(impulse, tip)
+        self.body.apply_impulse_at_world_point(-impulse, tip)
+        return True
