@@ -1,0 +1,202 @@
+"""The ``sim`` adapter: pymunk world, the vehicle and its position loop, the estimators on the
+IMU, the camera, determinism, and the same preflight mission as on ``kinematic``."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+from typer.testing import CliRunner
+
+from missionlang.adapters import DEFAULT_ADAPTER, adapters
+from missionlang.adapters.base import INTERPRETER_SIGNALS, AdapterError, CommandRejected
+from missionlang.adapters.kinematic import KinematicAdapter
+from missionlang.adapters.sim import COMMANDS, SimAdapter
+from missionlang.cli.app import app
+from missionlang.compiler import compile_file
+from missionlang.runner import run_mission
+from missionlang.signals import STANDARD_SIGNALS
+
+REPO = Path(__file__).resolve().parents[1]
+RATE_HZ = 50.0
+
+
+def _fly(adapter: SimAdapter, seconds: float, commands: dict[float, dict[str, Any]] | None = None,
+         ) -> list[dict[str, Any]]:
+    """Tick the adapter at the mission rate as the runner does: observe, then command."""
+    commands = commands or {}
+    out = []
+    for k in range(round(seconds * RATE_HZ) + 1):
+        t = k / RATE_HZ
+        out.append(dict(adapter.observe(t)))
+        adapter.command(t, commands.get(t, {}))
+    return out
+
+
+# ---------------------------------------------------------------------- interface
+def test_registered_as_an_entry_point_not_the_default() -> None:
+    reg = adapters()
+    assert "sim" in reg.names()
+    assert reg.get("sim") is SimAdapter
+    assert DEFAULT_ADAPTER == "kinematic"
+
+
+def test_signals_and_capabilities() -> None:
+    a = SimAdapter()
+    expected = {n for n in STANDARD_SIGNALS if n not in INTERPRETER_SIGNALS}
+    assert set(a.signals()) == expected
+    assert a.capabilities() == COMMANDS == {"rpyt", "position_setpoint", "yaw_setpoint"}
+    obs = a.observe(0.0)
+    assert set(obs) == expected
+    # The arm and gripper are not simulated yet: constants.
+    assert obs["arm.powered"] is True and obs["gripper.engaged"] is False
+    assert obs["autopilot.sdk_mode"] is True and obs["autopilot.armed"] is True
+    assert obs["pose.x"] == 0.0 and obs["pose.z"] == 1.5  # table_shelf's start pose
+
+
+def test_world_is_built_from_the_world_file() -> None:
+    a = SimAdapter(seed=4)
+    w = a.world_model
+    assert w.name == "table_shelf" and len(a.package_bodies) == len(w.packages) == 3
+    assert w.table is not None
+    _fly(a, 2.0)
+    for package, body in zip(w.packages, a.package_bodies, strict=True):
+        assert body.mass == pytest.approx(package.mass_kg)
+        # Resting on the table top, where the world put it.
+        assert body.position.y == pytest.approx(w.table.height_m + package.height_m / 2,
+                                                abs=2e-3)
+        assert body.position.x == pytest.approx(package.x_m, abs=1e-3)
+    assert a.vehicle.config.mass_kg == w.vehicle.mass_kg
+
+
+def test_missing_world_file_is_an_adapter_error(tmp_path: Path) -> None:
+    with pytest.raises(AdapterError, match="no such world file"):
+        SimAdapter(world=tmp_path / "nope.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("world: 1\nname: x\n", encoding="utf-8")
+    with pytest.raises(AdapterError):
+        SimAdapter(world=bad)
+
+
+def test_bad_commands_are_rejected_and_the_rest_applied() -> None:
+    a = SimAdapter()
+    a.observe(0.0)
+    with pytest.raises(CommandRejected) as info:
+        a.command(0.0, {"position_setpoint": [1, 2], "yaw_setpoint": 0.1,
+                        "rpyt": {"roll_rad": 0.0}, "gripper": "engage"})
+    assert len(info.value.problems) == 3
+    assert a._yaw_target_rad == 0.1
+    with pytest.raises(AdapterError, match="earlier"):
+        a.observe(1.0)
+        a.observe(0.5)
+
+
+def test_camera_sees_markers_from_the_start_pose() -> None:
+    a = SimAdapter()
+    obs = a.observe(0.0)
+    seen = [d.marker_id for d in a.detections(0.0)]
+    assert obs["camera.markers_visible"] == len(seen) > 0
+    world_ids = {p.marker_id for p in a.world_model.packages}
+    assert a.world_model.shelf is not None
+    world_ids |= {s.marker_id for s in a.world_model.shelf.slots}
+    assert set(seen) <= world_ids
+
+
+# ---------------------------------------------------------------------- flight
+def test_hovers_at_the_start_pose_when_commanded_its_own_position() -> None:
+    a = SimAdapter(seed=1)
+    start = a.vehicle.position_m
+    obs = _fly(a, 10.0, {0.0: {"position_setpoint": list(start), "yaw_setpoint": 0.0}})
+    # The thrust-gain estimate starts at 0.16 against a true ~0.17, so the vehicle first
+    # climbs (about 6 cm at 1.5 s) until the estimate has converged, then settles back.
+    for k, o in enumerate(obs):
+        bound = 0.08 if k < 5 * RATE_HZ else 0.01
+        assert math.hypot(o["pose.x"] - start[0], o["pose.z"] - start[2]) < bound
+    last = obs[-50:]  # the last second
+    assert max(o["tracking.error"] for o in last) < 0.02
+    assert max(o["speed"] for o in last) < 0.05
+
+
+def test_position_setpoint_step_is_reached_in_a_few_seconds() -> None:
+    a = SimAdapter(seed=2)
+    target = (0.5, 0.0, 2.0)
+    obs = _fly(a, 8.0, {1.0: {"position_setpoint": list(target)}})
+    after = [o for k, o in enumerate(obs) if k / RATE_HZ >= 5.0]  # 4 s after the step
+    for o in after:
+        assert math.hypot(o["pose.x"] - target[0], o["pose.z"] - target[2]) < 0.05
+        assert o["tracking.error"] < 0.05
+    assert after[-1]["speed"] < 0.1
+
+
+def test_rpyt_goes_to_the_autopilot() -> None:
+    a = SimAdapter()
+    a.observe(0.0)
+    hover = 9.81 / a.vehicle.thrust_gain_m_s2
+    rpyt = {"roll_rad": 0.0, "pitch_rad": 0.1, "yaw_rate_rad_s": 0.0,
+            "thrust_normalised": hover}
+    obs = _fly(a, 1.0, {0.0: {"rpyt": rpyt}})
+    assert a.vehicle.applied_command == (0.0, 0.1, 0.0, hover)
+    assert obs[-1]["velocity.x"] > 0.2  # pitched forward: accelerates toward +x
+    assert obs[-1]["tracking.error"] == 0.0  # no position setpoint in rpyt mode
+
+
+def test_same_seed_gives_identical_observations() -> None:
+    plan: dict[float, dict[str, Any]] = {0.5: {"position_setpoint": [0.3, 0.0, 1.8]},
+                                         2.0: {"yaw_setpoint": 0.2}}
+    first = _fly(SimAdapter(seed=7), 4.0, plan)
+    second = _fly(SimAdapter(seed=7), 4.0, plan)
+    assert first == second  # bit-identical, NaN-free
+    other = _fly(SimAdapter(seed=8), 4.0, plan)
+    assert other != first
+
+
+def test_thrust_gain_estimate_converges_to_the_true_kt_in_hover() -> None:
+    a = SimAdapter(seed=3)
+    obs = _fly(a, 10.0)
+    true_kt = a.vehicle.thrust_gain_m_s2
+    initial_error = abs(obs[0]["estimator.thrust_gain"] - true_kt)
+    assert initial_error > 0.005  # starts from the estimator's kt_initial (0.16)
+    final = [o["estimator.thrust_gain"] for o in obs[-50:]]
+    mean = sum(final) / len(final)
+    assert abs(mean - true_kt) < 0.1 * initial_error
+    assert abs(mean - true_kt) / true_kt < 0.01
+
+
+def test_contact_force_is_small_in_free_hover() -> None:
+    a = SimAdapter(seed=5)
+    obs = _fly(a, 5.0)
+    weight_n = a.vehicle.config.mass_kg * 9.81
+    for o in obs[-50:]:
+        assert o["estimator.contact_force"] < 0.1 * weight_n
+        assert o["estimator.contact_force"] == pytest.approx(math.sqrt(
+            o["estimator.contact_force.x"] ** 2 + o["estimator.contact_force.y"] ** 2
+            + o["estimator.contact_force.z"] ** 2))
+
+
+# ---------------------------------------------------------------------- missions
+def _transitions(adapter: Any) -> tuple[str, list[tuple[float, str, str]]]:
+    mission = compile_file(REPO / "missions" / "preflight.yaml").mission
+    assert mission is not None
+    summary = run_mission(mission, adapter, until_s=20.0)
+    return summary.final_state, [(t["t"], t["from"], t["to"]) for t in summary.transitions]
+
+
+def test_preflight_reaches_waiting_for_go_as_on_kinematic() -> None:
+    sim_final, sim_trace = _transitions(SimAdapter(rate_hz=RATE_HZ))
+    kin_final, kin_trace = _transitions(KinematicAdapter(rate_hz=RATE_HZ))
+    assert sim_final == kin_final == "waiting_for_go"
+    assert sim_trace == kin_trace
+
+
+def test_cli_runs_preflight_on_sim(runner: CliRunner, in_repo: Path, tmp_path: Path) -> None:
+    summary_path = tmp_path / "summary.json"
+    result = runner.invoke(app, ["run", "missions/preflight.yaml", "--adapter", "sim",
+                                 "--until", "20 s", "--quiet", "--summary-json",
+                                 str(summary_path)])
+    assert result.exit_code == 1, result.output  # a timeout, as --until asks
+    summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    assert summary["outcome"] == "timeout" and summary["final_state"] == "waiting_for_go"
+    assert summary["faults"] == []
