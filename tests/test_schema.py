@@ -34,6 +34,11 @@ def test_schema_id_is_versioned() -> None:
     assert re.search(r"mission:1\.\d+$", mission_schema()["$id"])
 
 
+def test_package_ships_the_default_world() -> None:
+    shipped = resources.files("missionlang").joinpath("worlds").joinpath("table_shelf.yaml")
+    assert shipped.is_file()
+
+
 def test_package_ships_the_schema_file() -> None:
     shipped = resources.files("missionlang").joinpath("schemas", "mission.schema.json")
     assert json.loads(shipped.read_text("utf-8")) == json.loads(SCHEMA_FILE.read_text("utf-8"))

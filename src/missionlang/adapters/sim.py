@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -65,7 +66,10 @@ __all__ = ["COMMANDS", "DEFAULT_WORLD", "SIM_CONTROLLER_CONFIG", "SimAdapter",
            "SimCameraConfig", "build_space"]
 
 #: The paper's pick-and-place set-up, flown when no world file is given.
-DEFAULT_WORLD = Path(__file__).resolve().parents[3] / "missions" / "worlds" / "table_shelf.yaml"
+# The shipped worlds travel inside the package (src/missionlang/worlds is a link to
+# missions/worlds, as schemas/ is), so an installed missionlang finds its default world too.
+DEFAULT_WORLD = Path(str(resources.files("missionlang").joinpath("worlds").joinpath(
+    "table_shelf.yaml")))
 
 COMMANDS: frozenset[str] = frozenset({
     "rpyt",  # {roll_rad, pitch_rad, yaw_rate_rad_s, thrust_normalised}: straight to autopilot
