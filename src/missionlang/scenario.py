@@ -10,12 +10,9 @@ Imports the loader, schema, compiler, interpreter and adapter registry; must not
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import cache
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +21,7 @@ from missionlang.compiler import compile_file, display_path
 from missionlang.diagnostics import Diagnostic, suggestion_hint
 from missionlang.interpreter import Interpreter
 from missionlang.loader import SourceMap, load_file
-from missionlang.schema import validate_against
+from missionlang.schema import load_schema, validate_against
 from missionlang.signals import STANDARD_SIGNALS
 from missionlang.units import Dim, UnitError, parse_quantity
 
@@ -33,11 +30,8 @@ DEFAULT_UNTIL_S = 60.0
 _SECOND = Dim(s=1)
 
 
-@cache
 def scenario_schema() -> dict[str, Any]:
-    text = resources.files("missionlang").joinpath("schemas").joinpath(
-        SCENARIO_SCHEMA_FILE).read_text("utf-8")
-    return json.loads(text)
+    return load_schema(SCENARIO_SCHEMA_FILE)
 
 
 @dataclass(frozen=True)

@@ -24,11 +24,16 @@ SCHEMA_COMMENT_PREFIX = "# yaml-language-server: $schema="
 
 
 @cache
-def mission_schema() -> dict[str, Any]:
-    """The mission schema as shipped (a fresh deep copy is cheap enough where one is needed)."""
-    text = resources.files("missionlang").joinpath("schemas").joinpath(SCHEMA_FILE).read_text(
+def load_schema(filename: str) -> dict[str, Any]:
+    """One of the schemas shipped in the package (mission, scenario, world), parsed once."""
+    text = resources.files("missionlang").joinpath("schemas").joinpath(filename).read_text(
         "utf-8")
     return json.loads(text)
+
+
+def mission_schema() -> dict[str, Any]:
+    """The mission schema as shipped (a fresh deep copy is cheap enough where one is needed)."""
+    return load_schema(SCHEMA_FILE)
 
 
 def schema_id() -> str:

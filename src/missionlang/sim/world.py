@@ -19,14 +19,12 @@ import math
 import random
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from functools import cache
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from missionlang.diagnostics import Diagnostic, JsonPath, MissionError
 from missionlang.loader import SourceMap, load_file
-from missionlang.schema import validate_against
+from missionlang.schema import load_schema, validate_against
 from missionlang.units import (
     ANGLE,
     DIMENSIONLESS,
@@ -59,11 +57,8 @@ _VALUE_FORMS = ("a number, a quantity such as '150 g', or a distribution: {unifo
                 "{normal: {mean: ..., std: ...}} or {choice: [a, b, ...]}")
 
 
-@cache
 def world_schema() -> dict[str, Any]:
-    text = resources.files("missionlang").joinpath("schemas").joinpath(
-        WORLD_SCHEMA_FILE).read_text("utf-8")
-    return json.loads(text)
+    return load_schema(WORLD_SCHEMA_FILE)
 
 
 # ---------------------------------------------------------------------------------- the World
