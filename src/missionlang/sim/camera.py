@@ -88,11 +88,19 @@ def _matrix(name: str, value: Any, shape: tuple[int, ...]) -> Mat:
     return array
 
 
+_EYE3 = np.eye(3)
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+
+
 def _rigid(name: str, value: Any) -> Mat:
+    # Called for every pose the camera sees, every frame: plain max/abs checks, not allclose.
     t = _matrix(name, value, (4, 4))
     r = t[:3, :3]
-    if (not np.allclose(r.T @ r, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0.0
-            or not np.allclose(t[3], [0.0, 0.0, 0.0, 1.0])):
+    det = float(r[0, 0] * (r[1, 1] * r[2, 2] - r[1, 2] * r[2, 1])
+                - r[0, 1] * (r[1, 0] * r[2, 2] - r[1, 2] * r[2, 0])
+                + r[0, 2] * (r[1, 0] * r[2, 1] - r[1, 1] * r[2, 0]))
+    if (float(np.abs(r.T @ r - _EYE3).max()) > 1e-6 or det < 0.0
+            or float(np.abs(t[3] - _LAST_ROW).max()) > 1e-8):
         raise ValueError(f"{name} must be a rigid transform (rotation and translation)")
     return t
 
