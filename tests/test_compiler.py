@@ -298,6 +298,9 @@ def test_ambiguous_short_names_need_a_path(registry: Registry[type[Behavior]]) -
     """
     assert problems(body, registry)[0][0] == "ML312"
     ok(body.replace("to: x}", "to: a.x}"), registry)
+    in_guard = body.replace("{after: 1 s, to: x}", "{when: in_state(x), to: a}")
+    assert problems(in_guard, registry)[0] == (
+        "ML312", "in guard: 'x' is ambiguous in in_state(): it names 'a.x', 'b.x'")
 
 
 def write(root: Path, rel: str, text: str) -> Path:

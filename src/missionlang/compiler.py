@@ -984,13 +984,22 @@ class _Compiler:
             self.guard_problem(unit, path, exc, column)
             return None
 
+        ambiguous: dict[str, list[str]] = {}
+
         def resolve_state(name: str) -> str | None:
             found = self.find_state(name, scope)
+            if isinstance(found, list):
+                ambiguous[name] = found
             return found if isinstance(found, str) else None
 
         checked, errors = check_guard(parsed, signals=self.catalogue, params=params,
                                       resolve_state=resolve_state)
         for err in errors:
+            names = [n for n in ambiguous if f"'{n}'" in err.message]
+            if err.code == "ML407" and names:  # known, but more than one state has that name
+                err = GuardError("ML312", f"'{names[0]}' is ambiguous in in_state(): it names "
+                                 + ", ".join(f"'{c}'" for c in ambiguous[names[0]]), err.offset,
+                                 "write the full dotted path of the state you mean")
             self.guard_problem(unit, path, err, column)
         if errors or checked is None:
             return None
