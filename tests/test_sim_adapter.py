@@ -14,11 +14,12 @@ from typer.testing import CliRunner
 from missionlang.adapters import DEFAULT_ADAPTER, adapters
 from missionlang.adapters.base import INTERPRETER_SIGNALS, AdapterError, CommandRejected
 from missionlang.adapters.kinematic import KinematicAdapter
-from missionlang.adapters.sim import COMMANDS, SimAdapter
+from missionlang.adapters.sim import ARM_START_RAD, COMMANDS, SimAdapter
 from missionlang.cli.app import app
 from missionlang.compiler import compile_file
 from missionlang.runner import run_mission
 from missionlang.signals import STANDARD_SIGNALS
+from missionlang.sim.vehicle import VehicleConfig
 
 REPO = Path(__file__).resolve().parents[1]
 RATE_HZ = 50.0
@@ -48,11 +49,14 @@ def test_signals_and_capabilities() -> None:
     a = SimAdapter()
     expected = {n for n in STANDARD_SIGNALS if n not in INTERPRETER_SIGNALS}
     assert set(a.signals()) == expected
-    assert a.capabilities() == COMMANDS == {"rpyt", "position_setpoint", "yaw_setpoint"}
+    assert a.capabilities() == COMMANDS == {
+        "rpyt", "position_setpoint", "yaw_setpoint", "arm_joint_velocity", "arm_cartesian",
+        "arm_power", "gripper"}
     obs = a.observe(0.0)
     assert set(obs) == expected
-    # The arm and gripper are not simulated yet: constants.
+    # The arm starts powered and folded; the gripper touches nothing.
     assert obs["arm.powered"] is True and obs["gripper.engaged"] is False
+    assert (obs["arm.joint1"], obs["arm.joint2"]) == pytest.approx(ARM_START_RAD, abs=1e-6)
     assert obs["autopilot.sdk_mode"] is True and obs["autopilot.armed"] is True
     assert obs["pose.x"] == 0.0 and obs["pose.z"] == 1.5  # table_shelf's start pose
 
@@ -156,7 +160,10 @@ def test_same_seed_gives_identical_observations() -> None:
 def test_thrust_gain_estimate_converges_to_the_true_kt_in_hover() -> None:
     a = SimAdapter(seed=3)
     obs = _fly(a, 10.0)
-    true_kt = a.vehicle.thrust_gain_m_s2
+    # The arm hangs from the vehicle as a payload: the gain the IMU sees is the vehicle's
+    # true kt times its own mass over the flying mass (vehicle and arm).
+    body_mass = a.vehicle.config.mass_kg
+    true_kt = a.vehicle.thrust_gain_m_s2 * body_mass / (body_mass + a.arm.total_mass_kg)
     initial_error = abs(obs[0]["estimator.thrust_gain"] - true_kt)
     assert initial_error > 0.005  # starts from the estimator's kt_initial (0.16)
     final = [o["estimator.thrust_gain"] for o in obs[-50:]]
@@ -200,3 +207,144 @@ def test_cli_runs_preflight_on_sim(runner: CliRunner, in_repo: Path, tmp_path: P
     summary = json.loads(summary_path.read_text(encoding="utf-8"))
     assert summary["outcome"] == "timeout" and summary["final_state"] == "waiting_for_go"
     assert summary["faults"] == []
+
+
+# ---------------------------------------------------------------------- arm and gripper
+def test_arm_starts_hanging_still_and_its_signals_are_the_bodies() -> None:
+    a = SimAdapter(seed=1)
+    obs = _fly(a, 2.0)
+    for o in obs:
+        assert abs(o["arm.joint1"]) < 1e-3 and abs(o["arm.joint2"]) < 1e-3
+        assert o["arm.powered"] is True and o["gripper.engaged"] is False
+    q = a.arm.joint_angles_rad()
+    assert (obs[-1]["arm.joint1"], obs[-1]["arm.joint2"]) == (float(q[0]), float(q[1]))
+    # The world's arm: link lengths, masses and mount.
+    arm = a.world_model.vehicle.arm
+    assert (a.arm.l1_m, a.arm.l2_m) == arm.link_lengths_m
+    assert a.arm.total_mass_kg == pytest.approx(sum(arm.link_masses_kg))
+    assert a.arm.config.mount_local_m == (arm.mount_x_m, arm.mount_z_m)
+    assert a.gripper.config.tolerance_m == a.world_model.vehicle.gripper.tolerance_m
+
+
+def test_arm_joint_velocity_moves_the_joints_within_their_limits() -> None:
+    a = SimAdapter(seed=2)
+    obs = _fly(a, 6.0, {0.0: {"arm_joint_velocity": [0.3, 5.0]},  # q2dot is clipped to 0.7
+                        1.0: {"arm_joint_velocity": [0.0, 5.0]}})
+    at_1s = obs[round(1.0 * RATE_HZ)]
+    assert at_1s["arm.joint1"] == pytest.approx(0.3, abs=0.05)
+    assert at_1s["arm.joint2"] == pytest.approx(0.7, abs=0.07)
+    cfg = a.arm.config
+    for o in obs:
+        assert cfg.joint_min_rad[1] - 0.01 <= o["arm.joint2"] <= cfg.joint_max_rad[1] + 0.01
+    # Driven at full speed for 6 s, the elbow stops at its limit and stays there.
+    assert obs[-1]["arm.joint2"] == pytest.approx(cfg.joint_max_rad[1], abs=0.01)
+    assert obs[-1]["arm.joint1"] == pytest.approx(0.3, abs=0.05)  # held where it was left
+
+
+def test_arm_cartesian_drives_the_end_effector_to_the_target() -> None:
+    a = SimAdapter(seed=3)
+    target = [0.40, -0.15]  # arm frame: 40 cm down from the shoulder, 15 cm behind it
+    _fly(a, 4.0, {0.0: {"arm_cartesian": target}})
+    assert a.arm.end_effector_arm_frame_m().tolist() == pytest.approx(target, abs=0.02)
+    # An arm_joint_velocity command takes over from the Cartesian target.
+    a.command(4.0, {"arm_joint_velocity": [0.0, 0.0]})
+    q = a.arm.joint_angles_rad()
+    for k in range(1, 26):
+        a.observe(4.0 + k / RATE_HZ)
+    assert a.arm.joint_angles_rad().tolist() == pytest.approx(q.tolist(), abs=0.01)
+
+
+def test_arm_power_false_makes_arm_powered_false() -> None:
+    a = SimAdapter()
+    obs = _fly(a, 1.0, {0.5: {"arm_power": False}})
+    assert obs[round(0.5 * RATE_HZ)]["arm.powered"] is True  # observed before the command
+    assert obs[-1]["arm.powered"] is False
+    assert all(m.max_force == 0.0 for m in a.arm.motors)
+    a.command(1.0, {"arm_power": True})
+    assert a.observe(1.02)["arm.powered"] is True
+
+
+def test_bad_arm_and_gripper_commands_are_rejected() -> None:
+    a = SimAdapter()
+    a.observe(0.0)
+    with pytest.raises(CommandRejected) as info:
+        a.command(0.0, {"arm_joint_velocity": [1.0], "arm_cartesian": "down",
+                        "arm_power": 1, "gripper": "engage"})
+    assert len(info.value.problems) == 4
+    assert a.arm.powered is True
+
+
+def _above_package(seed: int, index: int) -> tuple[SimAdapter, float, float]:
+    """A sim adapter whose vehicle starts 1.6 m up, straight above package ``index``; the
+    package's x and the vehicle height at which the hanging arm's pad presses 1 cm into the
+    package's mating plate."""
+    w = SimAdapter(seed=seed).world_model
+    assert w.table is not None
+    package = w.packages[index]
+    config = VehicleConfig(mass_kg=w.vehicle.mass_kg, moment_kg_m2=w.vehicle.inertia_kg_m2,
+                           start_position_m=(package.x_m, 1.6))
+    a = SimAdapter(seed=seed, vehicle_config=config)
+    reach = (-w.vehicle.arm.mount_z_m + sum(w.vehicle.arm.link_lengths_m)
+             + a.gripper.config.pad_radius_m)
+    return a, package.x_m, w.table.height_m + package.height_m + reach - 0.01
+
+
+def test_gripper_engages_on_the_plate_carries_the_package_and_releases_it() -> None:
+    a, x, press_z = _above_package(seed=3, index=1)
+    body = a.package_bodies[1]
+    rest_z = body.position.y
+    obs = _fly(a, 18.0, {0.0: {"position_setpoint": [x, 0.0, 1.6]},
+                         6.0: {"position_setpoint": [x, 0.0, press_z]},  # pad onto the plate
+                         11.0: {"position_setpoint": [x, 0.0, 1.6]},  # lift
+                         15.0: {"gripper": "release"}})
+
+    def at(t: float) -> dict[str, Any]:
+        return obs[round(t * RATE_HZ)]
+
+    assert not any(o["gripper.engaged"] for o in obs[:round(6.0 * RATE_HZ)])
+    assert at(11.0)["gripper.engaged"] is True
+    assert a.gripper.attach_attempts == 1 and a.gripper.attach_failures == 0
+    # Attached: the package rises with the vehicle, the switch stays closed.
+    assert all(o["gripper.engaged"] for o in obs[round(11.0 * RATE_HZ):round(15.0 * RATE_HZ)])
+    assert at(15.0)["pose.z"] > press_z + 0.05
+    # Released at 15 s: the package falls back onto the table and stays there.
+    assert not a.gripper.attached and a.gripper.attached_body is None
+    assert at(18.0)["gripper.engaged"] is False
+    assert body.position.y == pytest.approx(rest_z, abs=5e-3)
+    assert body.position.x == pytest.approx(x, abs=0.02)
+
+
+def test_attach_failure_probability_one_never_attaches(tmp_path: Path) -> None:
+    source = (REPO / "missions" / "worlds" / "table_shelf.yaml").read_text(encoding="utf-8")
+    assert "attach_failure_probability" in source
+    lines = [line if "attach_failure_probability" not in line
+             else line.split("attach_failure_probability")[0] + "attach_failure_probability: 1"
+             for line in source.splitlines()]
+    world = tmp_path / "always_fails.yaml"
+    world.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    w = SimAdapter(seed=3, world=world).world_model
+    assert w.faults.attach_failure_probability == 1.0
+    assert w.table is not None
+    package = w.packages[1]
+    config = VehicleConfig(mass_kg=w.vehicle.mass_kg, moment_kg_m2=w.vehicle.inertia_kg_m2,
+                           start_position_m=(package.x_m, 1.6))
+    a = SimAdapter(seed=3, world=world, vehicle_config=config)
+    reach = (-w.vehicle.arm.mount_z_m + sum(w.vehicle.arm.link_lengths_m)
+             + a.gripper.config.pad_radius_m)
+    press_z = w.table.height_m + package.height_m + reach - 0.01
+    obs = _fly(a, 11.0, {0.0: {"position_setpoint": [package.x_m, 0.0, 1.6]},
+                         6.0: {"position_setpoint": [package.x_m, 0.0, press_z]}})
+    assert obs[-1]["gripper.engaged"] is True  # the switch is closed on the plate...
+    assert a.gripper.attach_attempts == 1 and not a.gripper.attached  # ...but it failed
+
+
+def test_same_seed_gives_identical_observations_with_the_arm() -> None:
+    plan: dict[float, dict[str, Any]] = {
+        0.0: {"position_setpoint": [0.2, 0.0, 1.7], "arm_joint_velocity": [0.4, -0.6]},
+        1.0: {"arm_cartesian": [0.35, 0.2]},
+        2.0: {"arm_power": False}, 2.5: {"arm_power": True, "gripper": "release"},
+        3.0: {"arm_joint_velocity": [-0.3, 0.3]}}
+    first = _fly(SimAdapter(seed=7), 4.0, plan)
+    second = _fly(SimAdapter(seed=7), 4.0, plan)
+    assert first == second
+    assert len({(o["arm.joint1"], o["arm.joint2"]) for o in first}) > 100  # the arm moved

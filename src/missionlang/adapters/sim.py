@@ -10,16 +10,29 @@ fixed rate (1 kHz) up to ``t``, runs the thrust-gain and contact-force estimator
 in position mode, the adapter's own position loop (the paper's acceleration controller at the
 mission rate), whose command the autopilot receives through its delay.
 
+The vehicle carries an :class:`~missionlang.sim.arm_body.ArmBody` (the world's link lengths,
+masses and mount; it starts hanging straight down, held still) with a
+:class:`~missionlang.sim.gripper.MagneticGripper` at its tip (the world's tolerance and attach
+failure probability, seeded from the adapter seed); each package has a
+:class:`~missionlang.sim.gripper.MatingPlate` on its top face. The gripper is updated after
+every physics step.
+
 Commands: ``rpyt`` (a mapping of roll_rad, pitch_rad, yaw_rate_rad_s, thrust_normalised, handed
 to the autopilot as is) and ``position_setpoint`` ``[x, y, z]`` with ``yaw_setpoint`` (rad).
-Until the first command the vehicle holds its start pose with the position loop.
+Until the first command the vehicle holds its start pose with the position loop. The arm:
+``arm_joint_velocity`` ``[q1dot, q2dot]`` (rad/s), ``arm_cartesian`` ``[x, z]`` (an
+end-effector target in the arm frame, driven by a
+:class:`~missionlang.control.arm.CartesianArmController` at the mission rate), ``arm_power``
+(bool); the gripper: ``gripper`` ``"release"``.
 
-Not simulated yet (so published as constants): the arm and the gripper (``arm.powered`` True,
-``arm.joint1``/``arm.joint2`` 0, ``gripper.engaged`` False), wind, and the world file's fault
-probabilities. The physics is planar (x-z); ``pose.y`` stays 0, yaw is the autopilot's carried
-state and does not turn the camera.
+Not simulated yet: the adhesive payload, wind, and the world file's fault probabilities other
+than the attach failure. The physics is planar (x-z); ``pose.y`` stays 0, yaw is the
+autopilot's carried state and does not turn the camera. A bent arm's weight off the vehicle's
+centre pitches it; the autopilot and the position loop have no integral action, so the vehicle
+then drifts (tens of cm) while the arm is bent.
 
-Deterministic: fixed physics steps, seeded IMU and camera noise, no wall clock; the same world,
+Deterministic: fixed physics steps, seeded IMU and camera noise and attach-failure draws,
+no wall clock; the same world,
 seed and commands give identical observations. Imports the adapter interface, the simulation
 modules, the control and estimation layers; must not import the interpreter, runner or CLI.
 """
@@ -48,21 +61,24 @@ from missionlang.control.acceleration import (
     TrackingReference,
     VehicleState,
 )
+from missionlang.control.arm import ArmConfig, CartesianArmController, PlanarArm
 from missionlang.control.config import AccelerationControllerConfig
 from missionlang.diagnostics import MissionError, suggestion_hint
 from missionlang.estimation.contact_force import ContactForceEstimator
 from missionlang.estimation.thrust_gain import ThrustGainEstimator
 from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue
+from missionlang.sim.arm_body import ArmBody, ArmBodyConfig
 from missionlang.sim.camera import (
     AnalyticCamera,
     Marker,
     PinholeIntrinsics,
     look_at,
 )
+from missionlang.sim.gripper import GripperConfig, MagneticGripper, MatingPlate
 from missionlang.sim.vehicle import SIGNAL_NAMES, Vehicle, VehicleConfig
 from missionlang.sim.world import World, load_world
 
-__all__ = ["COMMANDS", "DEFAULT_WORLD", "SIM_CONTROLLER_CONFIG", "SimAdapter",
+__all__ = ["ARM_START_RAD", "COMMANDS", "DEFAULT_WORLD", "SIM_CONTROLLER_CONFIG", "SimAdapter",
            "SimCameraConfig", "build_space"]
 
 #: The paper's pick-and-place set-up, flown when no world file is given.
@@ -75,7 +91,15 @@ COMMANDS: frozenset[str] = frozenset({
     "rpyt",  # {roll_rad, pitch_rad, yaw_rate_rad_s, thrust_normalised}: straight to autopilot
     "position_setpoint",  # [x, y, z] in m: the adapter's position loop; holds until replaced
     "yaw_setpoint",  # rad, for the position loop
+    "arm_joint_velocity",  # [q1dot, q2dot] in rad/s: straight to the arm's motors
+    "arm_cartesian",  # [x, z] in m, arm frame: the Cartesian arm controller; holds
+    "arm_power",  # true / false: the arm's motors on or off
+    "gripper",  # "release": flip the magnet's polarity
 })
+#: The arm's start pose (mine): hanging straight down under the shoulder, held still by the
+#: motors. Its centre of mass then sits under the vehicle's, so it puts no pitch torque on the
+#: hover (a folded arm, whose links' mass sits to one side, biased the position loop by 9 cm).
+ARM_START_RAD = (0.0, 0.0)
 _RPYT_KEYS = ("roll_rad", "pitch_rad", "yaw_rate_rad_s", "thrust_normalised")
 
 # Static geometry the World does not size (mine): a wide ground, shelf boards 2 cm thick,
@@ -123,6 +147,9 @@ def build_space(world: World) -> tuple[pymunk.Space, list[pymunk.Body]]:
     each, in world order, resting on the table); gravity (0, -9.81) m/s^2."""
     space = pymunk.Space()
     space.gravity = (0.0, -9.81)
+    # pymunk's default slop (0.1) is sized for pixels; in metres it lets boxes sink 10 cm and
+    # the gripper's 2 mm contact window miss its plate (docs/sim_manipulation.md).
+    space.collision_slop = 0.0005
     # Resting packages fall asleep (bit-identical poses, cheaper steps); the vehicle never
     # does, since the autopilot applies a force to it every step.
     space.sleep_time_threshold = 0.5
@@ -196,7 +223,7 @@ def _planar(angle_rad: float) -> npt.NDArray[np.float64]:
 class SimAdapter(Adapter):
     name = "sim"
     summary = ("Planar pymunk physics: quadrotor with autopilot, battery, IMU and analytic "
-               "camera; table, packages, shelf (arm and gripper not simulated yet).")
+               "camera, 2-DoF arm and magnetic gripper; table, packages, shelf.")
 
     def __init__(self, *, seed: int = 0, world: Path | None = None, rate_hz: float = 50.0,
                  events: Collection[str] = (), camera: SimCameraConfig | None = None,
@@ -219,6 +246,24 @@ class SimAdapter(Adapter):
                 start_position_m=(w.start.x_m, w.start.z_m), start_pitch_rad=w.start.pitch_rad)
         noise_seed = self.seed % 2**32  # numpy's seed sequences take no negative numbers
         self.vehicle = Vehicle(vehicle_config, seed=noise_seed, space=self.space)
+        arm_w = w.vehicle.arm
+        self.arm = ArmBody(self.space, self.vehicle.body, ArmBodyConfig(
+            link_lengths_m=arm_w.link_lengths_m, link_masses_kg=arm_w.link_masses_kg,
+            mount_local_m=(arm_w.mount_x_m, arm_w.mount_z_m)),
+            initial_joint_angles_rad=ARM_START_RAD)
+        self.gripper = MagneticGripper(
+            self.space, self.arm.end_effector_body, self.arm.end_effector_local_m,
+            GripperConfig(tolerance_m=w.vehicle.gripper.tolerance_m,
+                          attach_failure_probability=w.faults.attach_failure_probability),
+            seed=noise_seed)
+        for package, body in zip(w.packages, self.package_bodies, strict=True):
+            self.gripper.add_plate(MatingPlate.on_top(body, package.height_m,
+                                                      package.mating_plate.width_m))
+        bc = self.arm.config
+        self.arm_controller = CartesianArmController(PlanarArm(ArmConfig(
+            link_lengths_m=bc.link_lengths_m, joint_min_rad=bc.joint_min_rad,
+            joint_max_rad=bc.joint_max_rad, max_joint_speed_rad_s=bc.max_joint_speed_rad_s)))
+        self._arm_target: tuple[float, float] | None = None  # arm_cartesian's, in the arm frame
         self.camera_config = camera if camera is not None else SimCameraConfig()
         cc = self.camera_config
         self.camera = AnalyticCamera(
@@ -257,25 +302,31 @@ class SimAdapter(Adapter):
             if t < last_t:
                 raise AdapterError(f"sim: observe({t!r}) is earlier than the last observation "
                                    f"at {last_t!r}; time only moves forward")
-        self.vehicle.step_to(t)
+        self._step_to(t)
         kt, estimate = self._estimate(t)
         if self._mode == "position":
             self._send(self._position_loop(t))
+        if self._arm_target is not None:
+            self._arm_loop(t)
         values = self._values(t, kt, estimate)
         self._last = (t, values)
         return dict(values)
 
     def command(self, t: float, commands: Mapping[str, Any]) -> None:
         problems: list[str] = []
-        replan = False
+        replan = arm_replan = False
         for key, value in commands.items():
             problem = self._apply(key, value)
             if problem:
                 problems.append(problem)
-            elif key != "rpyt":
+            elif key in ("position_setpoint", "yaw_setpoint"):
                 replan = True
+            elif key == "arm_cartesian":
+                arm_replan = True
         if replan and self._mode == "position" and self._last is not None:
             self._send(self._position_loop(t))  # the new setpoint acts from this tick on
+        if arm_replan and self._arm_target is not None:
+            self._arm_loop(t)  # the new arm target acts from this tick on
         if problems:
             raise CommandRejected(problems)
 
@@ -283,6 +334,24 @@ class SimAdapter(Adapter):
         self._closed = True
 
     # ------------------------------------------------------------------ model
+    def _step_to(self, t: float) -> None:
+        """Step the physics to the last 1 kHz step at or before ``t``: the vehicle's hooks
+        around each ``space.step`` and the gripper's update after it."""
+        v = self.vehicle
+        target = math.floor(t / v.dt_s + 1e-9)
+        space, dt = self.space, v.dt_s
+        for _ in range(target - v.step_index):
+            v.before_physics_step()
+            space.step(dt)
+            v.after_physics_step()
+            self.gripper.update()
+
+    def _arm_loop(self, t: float) -> None:
+        """The Cartesian arm controller at the mission rate, towards ``arm_cartesian``."""
+        assert self._arm_target is not None
+        cmd = self.arm_controller.update(t, self.arm.joint_angles_rad(), self._arm_target)
+        self.arm.set_joint_velocity(cmd.joint_velocity_rad_s)
+
     def _position_loop(self, t: float) -> _Rpyt:
         v = self.vehicle
         imu = v.imu()
@@ -398,10 +467,11 @@ class SimAdapter(Adapter):
         x, _, z = self.vehicle.position_m
         tracking = (math.hypot(self._target[0] - x, self._target[2] - z)
                     if self._mode == "position" else 0.0)
+        q1, q2 = (float(q) for q in self.arm.joint_angles_rad())
         values.update({
-            "arm.powered": True,  # the arm is not simulated yet
-            "arm.joint1": 0.0, "arm.joint2": 0.0,
-            "gripper.engaged": False,  # the gripper is not simulated yet
+            "arm.powered": self.arm.powered,
+            "arm.joint1": q1, "arm.joint2": q2,
+            "gripper.engaged": self.gripper.switch_pressed,
             "camera.markers_visible": self._camera_frame(t),
             "estimator.thrust_gain": kt,
             "estimator.contact_force.x": fx,
@@ -430,6 +500,25 @@ class SimAdapter(Adapter):
                         + ", ".join(_RPYT_KEYS) + f", got {value!r}")
             self._mode = "rpyt"
             self._send(_Rpyt(*(float(value[k]) for k in _RPYT_KEYS)))
+        elif key == "arm_joint_velocity":
+            qdot = _vector(value, 2)
+            if qdot is None:
+                return f"arm_joint_velocity must be [q1dot, q2dot] in rad/s, got {value!r}"
+            self._arm_target = None
+            self.arm.set_joint_velocity(qdot)
+        elif key == "arm_cartesian":
+            xz = _vector(value, 2)
+            if xz is None:
+                return f"arm_cartesian must be [x, z] in m (arm frame), got {value!r}"
+            self._arm_target = (xz[0], xz[1])
+        elif key == "arm_power":
+            if not isinstance(value, bool):
+                return f"arm_power must be true or false, got {value!r}"
+            self.arm.set_power(value)
+        elif key == "gripper":
+            if value != "release":
+                return f"gripper must be \"release\", got {value!r}"
+            self.gripper.release()
         else:
             return (f"the sim adapter has no command '{key}'; "
                     + suggestion_hint(key, COMMANDS, "commands"))
