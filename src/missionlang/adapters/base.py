@@ -90,6 +90,21 @@ class Adapter(ABC):
         """Apply this tick's commands. An empty mapping means "keep doing what you were told
         last": setpoints hold until replaced."""
 
+    def _repeat_or_check(self, last: tuple[float, dict[str, Any]] | None, t: float
+                         ) -> dict[str, Any] | None:
+        """The rule every simulated platform keeps: asked twice for one time, the same answer
+        (no new noise); asked for an earlier time, an error. Returns the repeated answer, or
+        None when ``t`` is new."""
+        if last is None:
+            return None
+        last_t, values = last
+        if t == last_t:
+            return dict(values)
+        if t < last_t:
+            raise AdapterError(f"{self.name}: observe({t!r}) is earlier than the last "
+                               f"observation at {last_t!r}; time only moves forward")
+        return None
+
     def poll_events(self, t: float) -> Sequence[str]:
         """Events the platform raises at ``t`` (delivered to the mission with the others)."""
         return ()

@@ -134,13 +134,9 @@ class KinematicAdapter(Adapter):
         return COMMANDS
 
     def observe(self, t: float) -> Mapping[str, Any]:
-        if self._last is not None:
-            last_t, values = self._last
-            if t == last_t:  # asked twice for one time: the same answer, no new noise
-                return dict(values)
-            if t < last_t:
-                raise AdapterError(f"kinematic: observe({t!r}) is earlier than the last "
-                                   f"observation at {last_t!r}; time only moves forward")
+        repeated = self._repeat_or_check(self._last, t)
+        if repeated is not None:
+            return repeated
         self._advance(t)
         values = self._values(t)
         self._last = (t, values)

@@ -295,13 +295,9 @@ class SimAdapter(Adapter):
         return COMMANDS
 
     def observe(self, t: float) -> Mapping[str, Any]:
-        if self._last is not None:
-            last_t, values = self._last
-            if t == last_t:
-                return dict(values)
-            if t < last_t:
-                raise AdapterError(f"sim: observe({t!r}) is earlier than the last observation "
-                                   f"at {last_t!r}; time only moves forward")
+        repeated = self._repeat_or_check(self._last, t)
+        if repeated is not None:
+            return repeated
         self._step_to(t)
         kt, estimate = self._estimate(t)
         if self._mode == "position":
