@@ -123,7 +123,8 @@ def test_kinematic_publishes_every_standard_signal_with_its_type() -> None:
     values = a.observe(0.0)
     expected = set(STANDARD_SIGNALS) - INTERPRETER_SIGNALS
     assert set(values) == expected == set(a.signals())
-    py = {SignalType.FLOAT: float, SignalType.INT: int, SignalType.BOOL: bool}
+    py = {SignalType.FLOAT: float, SignalType.INT: int, SignalType.BOOL: bool,
+          SignalType.RECORDS: tuple}
     for name, value in values.items():
         assert type(value) is py[STANDARD_SIGNALS[name].type], name
     assert values["autopilot.sdk_mode"] is True and values["arm.powered"] is True

@@ -77,7 +77,7 @@ def test_standard_signal_units_are_si() -> None:
 
 
 def test_signal_type_values() -> None:
-    assert [member.value for member in SignalType] == ["float", "int", "bool"]
+    assert [member.value for member in SignalType] == ["float", "int", "bool", "records"]
     assert SignalType.INT.is_numeric and SignalType.FLOAT.is_numeric
     assert not SignalType.BOOL.is_numeric
 
@@ -220,3 +220,10 @@ def test_suggest_limits_and_misses() -> None:
                                                              "velocity.z"]
     assert STANDARD_SIGNALS.suggest("completely_unrelated_thing") == []
     assert "pose.z" not in STANDARD_SIGNALS.suggest("pose.z")
+
+
+def test_records_signal_has_no_unit_and_is_not_numeric() -> None:
+    assert not SignalType.RECORDS.is_numeric
+    with pytest.raises(ValueError, match="records signal has no unit"):
+        SignalSpec("camera.things", SignalType.RECORDS, "m")
+    assert STANDARD_SIGNALS["camera.detections"].type is SignalType.RECORDS

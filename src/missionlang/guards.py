@@ -1101,6 +1101,11 @@ class _Checker:
         fn = _read_signal(spec.name)
         if spec.type is SignalType.BOOL:
             return _Typed(_BOOL, fn=fn)
+        if spec.type is SignalType.RECORDS:
+            return self.error(TYPE_ERROR, f"'{node.name}' holds records (structured sensor data) "
+                              "that a guard cannot compare", node,
+                              "a behavior reads it; a guard can use a scalar signal such as "
+                              "'camera.markers_visible'")
         return _Typed(_NUM, spec.dim, False, fn)
 
     def negate(self, node: Neg) -> _Typed:

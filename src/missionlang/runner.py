@@ -382,6 +382,7 @@ def run_mission(
     telemetry_hz: float = DEFAULT_TELEMETRY_HZ,
     interactive_source: EventSource | None = None,
     status: Callable[[float, str], None] | None = None,
+    on_tick: Callable[[float, str, Mapping[str, Any]], None] | None = None,
     estimators: Sequence[Estimator] = (),
     registry: Registry[type[Behavior]] | None = None,
     clock: Clock | None = None,
@@ -391,7 +392,8 @@ def run_mission(
     ``until_s`` bounds the mission time (the run then ends with outcome ``timeout``);
     ``events_script`` and ``interactive_source`` deliver external events; ``log_path`` writes a
     run log; ``telemetry_hz`` (0: none) is the rate of its telemetry records; ``status`` is
-    called after every tick with the time and the innermost active state.
+    called after every tick with the time and the innermost active state; ``on_tick`` likewise,
+    with the tick's signal table as well (the CLI's ``--video`` and ``--plot`` recorders).
     """
     clock = clock or make_clock(mission.rate_hz, realtime=realtime)
     reg = registry or behaviors()
@@ -469,6 +471,8 @@ def run_mission(
                         rec.overrun(t, tick_wall_s, period_s)
                     if status is not None:
                         status(t, leaf)
+                    if on_tick is not None:
+                        on_tick(t, leaf, signals)
                     if result.finished is not None:
                         outcome = RunOutcome(result.finished.value)
                         reason = f"reached the final state '{leaf}' ({result.finished.value})"

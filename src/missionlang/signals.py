@@ -43,10 +43,13 @@ class SignalType(enum.Enum):
     FLOAT = "float"
     INT = "int"
     BOOL = "bool"
+    # A tuple of records (mappings of str to numbers): structured perception data such as the
+    # camera's marker detections. Behaviors read it; guards cannot (they compare scalars).
+    RECORDS = "records"
 
     @property
     def is_numeric(self) -> bool:
-        return self is not SignalType.BOOL
+        return self is SignalType.FLOAT or self is SignalType.INT
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,6 +95,9 @@ class SignalSpec:
             )
         if self.type is SignalType.BOOL and not dim.is_dimensionless():
             raise ValueError(f"signal '{self.name}': a bool signal cannot have unit '{self.unit}'")
+        if self.type is SignalType.RECORDS and not dim.is_dimensionless():
+            raise ValueError(f"signal '{self.name}': a records signal has no unit (its "
+                             f"fields are SI and its doc says which), got '{self.unit}'")
         # Frozen dataclass: the parsed dimension is cached through object.__setattr__ so that
         # the hot guard checker does not re-parse unit strings.
         object.__setattr__(self, "_dim", dim)
@@ -165,7 +171,7 @@ def _add(table: dict[str, SignalSpec], spec: SignalSpec) -> None:
 
 
 def _standard() -> SignalCatalogue:
-    f, i, b = SignalType.FLOAT, SignalType.INT, SignalType.BOOL
+    f, i, b, r = SignalType.FLOAT, SignalType.INT, SignalType.BOOL, SignalType.RECORDS
     rows: list[tuple[str, SignalType, str, str, str]] = [
         ("t", f, "s", "core", "mission time since start"),
         ("state.time_s", f, "s", "core", "time spent in the innermost active state"),
@@ -190,6 +196,12 @@ def _standard() -> SignalCatalogue:
         ("gripper.engaged", b, "", "adapter",
          "gripper momentary switch is pressed (true only while in contact)"),
         ("camera.markers_visible", i, "", "adapter", "number of fiducial markers in view"),
+        ("camera.detections", r, "", "adapter",
+         "the markers of the last camera frame, one record each: id; x, y, z (m) and yaw (rad) "
+         "of the marker in the mission frame; distance (m) from the camera; age (s) of the frame"),
+        ("depth.points", r, "", "adapter",
+         "the depth sensor's last point cloud of the region of interest, one record per point: "
+         "x, y, z (m) in the mission frame; empty when the region is out of view"),
         ("estimator.thrust_gain", f, "m/s^2", "estimator",
          "estimated thrust gain kt: body-z acceleration per unit of normalised thrust command "
          "(paper eq. 10-12)"),

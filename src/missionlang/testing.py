@@ -58,7 +58,8 @@ _NOMINAL_SIGNALS: Mapping[str, Any] = MappingProxyType({
     "arm.powered": True,
     "gripper.engaged": False,
 })
-_ZERO = {SignalType.FLOAT: 0.0, SignalType.INT: 0, SignalType.BOOL: False}
+_ZERO = {SignalType.FLOAT: 0.0, SignalType.INT: 0, SignalType.BOOL: False,
+         SignalType.RECORDS: ()}
 
 # The interpreter calls the lifecycle positionally with these arguments (after self).
 _SIGNATURES: Mapping[str, tuple[str, ...]] = MappingProxyType({
@@ -615,6 +616,11 @@ def _result_problem(result: object, contract: _Contract) -> str | None:
 
 
 def _signal_problem(value: object, kind: SignalType) -> str | None:
+    if kind is SignalType.RECORDS:
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, Mapping)
+                                                           for v in value):
+            return "a records signal takes a tuple of mappings"
+        return None
     if kind is SignalType.BOOL:
         return None if isinstance(value, bool) else "a bool signal takes True or False"
     if isinstance(value, bool) or not isinstance(value, numbers.Real):

@@ -293,6 +293,8 @@ class KinematicAdapter(Adapter):
             "arm.joint1": self._joints[0], "arm.joint2": self._joints[1],
             "gripper.engaged": self._gripper,
             "camera.markers_visible": int(c.markers_visible),
+            "camera.detections": (),  # a test double sees no markers, only counts them
+            "depth.points": (),
             "estimator.thrust_gain": 1.0,
             "estimator.contact_force.x": 0.0,
             "estimator.contact_force.y": 0.0,

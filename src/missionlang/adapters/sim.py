@@ -285,7 +285,8 @@ class SimAdapter(Adapter):
         self._slot_markers = self._make_slot_markers()
         self._package_markers: dict[int, tuple[tuple[float, float, float], Marker]] = {}
         self._frame = -1  # index of the last camera frame
-        self._markers_visible = 0
+        self._frame_t = 0.0  # its time
+        self._detections: tuple[dict[str, Any], ...] = ()  # its records, mission frame
 
     # ------------------------------------------------------------------ interface
     def signals(self) -> SignalCatalogue:
@@ -446,13 +447,27 @@ class SimAdapter(Adapter):
             out.append(m)
         return out
 
-    def _camera_frame(self, t: float) -> int:
-        """Markers in view: a new frame when one is due at ``t``, else the last frame's."""
+    def _camera_frame(self, t: float) -> tuple[dict[str, Any], ...]:
+        """The detections of the camera frame due at ``t``, or of the last one (as records in
+        the mission frame, the ``camera.detections`` signal; their ``age`` is set by the
+        caller)."""
         frame = math.floor(t * self.camera_config.rate_hz + 1e-9)
         if frame != self._frame:
-            self._frame = frame
-            self._markers_visible = len(self.detections(t))
-        return self._markers_visible
+            self._frame, self._frame_t = frame, t
+            pose = self.camera_pose()
+            records = []
+            for d in self.detections(t):
+                t_w_k = pose @ d.transform_c_k
+                records.append({
+                    "id": d.marker_id, "x": float(t_w_k[0, 3]), "y": float(t_w_k[1, 3]),
+                    "z": float(t_w_k[2, 3]),
+                    # The markers' x axis is world -y when they are square to the plane;
+                    # yaw is its heading from there (0 for every marker of a level world).
+                    "yaw": _wrap(math.atan2(float(t_w_k[1, 0]), float(t_w_k[0, 0]))
+                                 + math.pi / 2),
+                    "distance": d.distance_m, "age": 0.0})
+            self._detections = tuple(records)
+        return self._detections
 
     def _values(self, t: float, kt: float, estimate: npt.NDArray[np.float64]
                 ) -> dict[str, Any]:
@@ -464,11 +479,17 @@ class SimAdapter(Adapter):
         tracking = (math.hypot(self._target[0] - x, self._target[2] - z)
                     if self._mode == "position" else 0.0)
         q1, q2 = (float(q) for q in self.arm.joint_angles_rad())
+        detections = self._camera_frame(t)
+        if detections and t != self._frame_t:
+            age = t - self._frame_t
+            detections = tuple({**d, "age": age} for d in detections)
         values.update({
             "arm.powered": self.arm.powered,
             "arm.joint1": q1, "arm.joint2": q2,
             "gripper.engaged": self.gripper.switch_pressed,
-            "camera.markers_visible": self._camera_frame(t),
+            "camera.markers_visible": len(detections),
+            "camera.detections": detections,
+            "depth.points": (),
             "estimator.thrust_gain": kt,
             "estimator.contact_force.x": fx,
             "estimator.contact_force.y": fy,
@@ -519,6 +540,10 @@ class SimAdapter(Adapter):
             return (f"the sim adapter has no command '{key}'; "
                     + suggestion_hint(key, COMMANDS, "commands"))
         return None
+
+
+def _wrap(angle_rad: float) -> float:
+    return (angle_rad + math.pi) % (2 * math.pi) - math.pi
 
 
 def _finite(value: Any) -> bool:
