@@ -173,7 +173,7 @@ def test_mission_adapter_not_installed_falls_back(runner: CliRunner, tmp_path: P
     path.write_text(text, encoding="utf-8")
     result = runner.invoke(app, ["run", str(path), "--until", "0.1 s", "-q"])
     assert result.exit_code == 1, result.output
-    assert "adapter 'sim_of_the_future', which is not installed; running on 'kinematic'" \
+    assert "adapter 'sim_of_the_future', which is not installed; running on 'sim'" \
         in " ".join(result.stderr.split())
 
 

@@ -12,6 +12,7 @@ import pytest
 from typer.testing import CliRunner
 
 from missionlang.cli.app import app
+from missionlang.diagnostics import render_text
 from missionlang.scenario import load_scenario, run_scenario
 
 REPO = Path(__file__).resolve().parent.parent
@@ -45,6 +46,7 @@ def test_shipped_scenarios_pass(path: Path) -> None:
 
 def test_a_wrong_expectation_fails_with_the_reason(tmp_path: Path) -> None:
     path = write(tmp_path, """
+    adapter: kinematic  # its battery drains from the start, armed or not
     timeline:
       - {at: 5 s, event: go}
     expect:
@@ -132,3 +134,62 @@ def test_cli_reports_a_bad_scenario_with_its_position(tmp_path: Path,
     result = runner.invoke(app, ["test", str(bad)])
     assert result.exit_code == 1
     assert f"{bad}:5:13: ML300: mission 'preflight' has no state 'redy'" in result.output
+
+
+def test_a_fault_step_is_injected_into_the_sim(tmp_path: Path) -> None:
+    path = write(tmp_path, """
+    adapter: sim
+    params: {settle: 3 s}
+    until: 15 s
+    timeline:
+      - {at: 4.05 s, fault: pilot_takeover, until: 5 s}
+    expect:
+      - {state: checks, within: [4 s, 4.05 s]}
+      - {state: waiting_for_handover, within: [4.05 s, 4.15 s]}
+      - {state: waiting_for_go, within: [9 s, 11 s]}
+    """)
+    scenario, problems = load_scenario(path)
+    assert scenario is not None, problems
+    assert scenario.timeline[0].fault is not None
+    result = run_scenario(scenario)
+    assert result.passed, result.failures
+
+
+@pytest.mark.parametrize(("step", "message"), [
+    ("{at: 1 s, fault: marker_lots, until: 2 s}", "ML316: unknown fault 'marker_lots'"),
+    ("{at: 1 s, fault: external_force, with: {x: 3 N}}",
+     "ML316: fault 'external_force' needs 'until' (when it ends)"),
+    ("{at: 1 s, fault: external_force, with: {x: 3 m}, until: 2 s}",
+     "ML316: fault 'external_force': 'x' is in N, got '3 m'"),
+    ("{at: 1 s, fault: battery_drop, with: {percentage: 20 %}}",
+     "ML316: fault 'battery_drop' has no argument 'percentage'"),
+    ("{at: 1 s, fault: marker_lost, with: {marker: 1.5}, until: 2 s}",
+     "ML316: fault 'marker_lost': 'marker' must be a whole number"),
+])
+def test_bad_fault_steps_are_diagnosed(tmp_path: Path, step: str, message: str) -> None:
+    path = write(tmp_path, f"""
+    timeline:
+      - {step}
+    expect:
+      - {{final: success}}
+    """)
+    scenario, problems = load_scenario(path)
+    assert scenario is None
+    text = "\n".join(render_text([p]) for p in problems)
+    assert message in text, text
+    assert f"{path}:" in text or "s.yaml:" in text
+
+
+def test_a_fault_the_adapter_cannot_inject_is_a_clear_cli_error(
+        tmp_path: Path) -> None:
+    path = write(tmp_path, """
+    adapter: kinematic
+    timeline:
+      - {at: 1 s, fault: imu_nan, until: 2 s}
+    expect:
+      - {final: success}
+    """)
+    result = CliRunner().invoke(app, ["test", str(path)])
+    assert result.exit_code == 1
+    assert "adapter 'kinematic' cannot inject the fault 'imu_nan'" in result.output
+    assert "Traceback" not in result.output

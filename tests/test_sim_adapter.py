@@ -22,6 +22,7 @@ from missionlang.signals import STANDARD_SIGNALS
 from missionlang.sim.vehicle import VehicleConfig
 
 REPO = Path(__file__).resolve().parents[1]
+CALM = Path(__file__).parent / "worlds" / "airborne_calm.yaml"  # in the air, still, no faults
 RATE_HZ = 50.0
 
 
@@ -38,20 +39,20 @@ def _fly(adapter: SimAdapter, seconds: float, commands: dict[float, dict[str, An
 
 
 # ---------------------------------------------------------------------- interface
-def test_registered_as_an_entry_point_not_the_default() -> None:
+def test_registered_as_an_entry_point_and_the_default() -> None:
     reg = adapters()
     assert "sim" in reg.names()
     assert reg.get("sim") is SimAdapter
-    assert DEFAULT_ADAPTER == "kinematic"
+    assert DEFAULT_ADAPTER == "sim"
 
 
 def test_signals_and_capabilities() -> None:
-    a = SimAdapter()
+    a = SimAdapter(world=CALM)
     expected = {n for n in STANDARD_SIGNALS if n not in INTERPRETER_SIGNALS}
     assert set(a.signals()) == expected
     assert a.capabilities() == COMMANDS == {
         "rpyt", "position_setpoint", "yaw_setpoint", "arm_joint_velocity", "arm_cartesian",
-        "arm_power", "gripper"}
+        "arm_power", "gripper", "motors"}
     obs = a.observe(0.0)
     assert set(obs) == expected
     # The arm starts powered and folded; the gripper touches nothing.
@@ -62,7 +63,7 @@ def test_signals_and_capabilities() -> None:
 
 
 def test_world_is_built_from_the_world_file() -> None:
-    a = SimAdapter(seed=4)
+    a = SimAdapter(seed=4)  # the default world
     w = a.world_model
     assert w.name == "table_shelf" and len(a.package_bodies) == len(w.packages) == 3
     assert w.table is not None
@@ -86,7 +87,7 @@ def test_missing_world_file_is_an_adapter_error(tmp_path: Path) -> None:
 
 
 def test_bad_commands_are_rejected_and_the_rest_applied() -> None:
-    a = SimAdapter()
+    a = SimAdapter(world=CALM)
     a.observe(0.0)
     with pytest.raises(CommandRejected) as info:
         a.command(0.0, {"position_setpoint": [1, 2], "yaw_setpoint": 0.1,
@@ -99,7 +100,7 @@ def test_bad_commands_are_rejected_and_the_rest_applied() -> None:
 
 
 def test_camera_sees_markers_from_the_start_pose() -> None:
-    a = SimAdapter()
+    a = SimAdapter(world=CALM)
     obs = a.observe(0.0)
     seen = [d.marker_id for d in a.detections(0.0)]
     assert obs["camera.markers_visible"] == len(seen) > 0
@@ -111,7 +112,7 @@ def test_camera_sees_markers_from_the_start_pose() -> None:
 
 # ---------------------------------------------------------------------- flight
 def test_hovers_at_the_start_pose_when_commanded_its_own_position() -> None:
-    a = SimAdapter(seed=1)
+    a = SimAdapter(seed=1, world=CALM)
     start = a.vehicle.position_m
     obs = _fly(a, 10.0, {0.0: {"position_setpoint": list(start), "yaw_setpoint": 0.0}})
     # The thrust-gain estimate starts at 0.16 against a true ~0.17, so the vehicle first
@@ -125,7 +126,7 @@ def test_hovers_at_the_start_pose_when_commanded_its_own_position() -> None:
 
 
 def test_position_setpoint_step_is_reached_in_a_few_seconds() -> None:
-    a = SimAdapter(seed=2)
+    a = SimAdapter(seed=2, world=CALM)
     target = (0.5, 0.0, 2.0)
     obs = _fly(a, 8.0, {1.0: {"position_setpoint": list(target)}})
     after = [o for k, o in enumerate(obs) if k / RATE_HZ >= 5.0]  # 4 s after the step
@@ -136,7 +137,7 @@ def test_position_setpoint_step_is_reached_in_a_few_seconds() -> None:
 
 
 def test_rpyt_goes_to_the_autopilot() -> None:
-    a = SimAdapter()
+    a = SimAdapter(world=CALM)
     a.observe(0.0)
     hover = 9.81 / a.vehicle.thrust_gain_m_s2
     rpyt = {"roll_rad": 0.0, "pitch_rad": 0.1, "yaw_rate_rad_s": 0.0,
@@ -150,15 +151,15 @@ def test_rpyt_goes_to_the_autopilot() -> None:
 def test_same_seed_gives_identical_observations() -> None:
     plan: dict[float, dict[str, Any]] = {0.5: {"position_setpoint": [0.3, 0.0, 1.8]},
                                          2.0: {"yaw_setpoint": 0.2}}
-    first = _fly(SimAdapter(seed=7), 4.0, plan)
-    second = _fly(SimAdapter(seed=7), 4.0, plan)
+    first = _fly(SimAdapter(seed=7, world=CALM), 4.0, plan)
+    second = _fly(SimAdapter(seed=7, world=CALM), 4.0, plan)
     assert first == second  # bit-identical, NaN-free
-    other = _fly(SimAdapter(seed=8), 4.0, plan)
+    other = _fly(SimAdapter(seed=8, world=CALM), 4.0, plan)
     assert other != first
 
 
 def test_thrust_gain_estimate_converges_to_the_true_kt_in_hover() -> None:
-    a = SimAdapter(seed=3)
+    a = SimAdapter(seed=3, world=CALM)
     obs = _fly(a, 10.0)
     # The arm hangs from the vehicle as a payload: the gain the IMU sees is the vehicle's
     # true kt times its own mass over the flying mass (vehicle and arm).
@@ -173,7 +174,7 @@ def test_thrust_gain_estimate_converges_to_the_true_kt_in_hover() -> None:
 
 
 def test_contact_force_is_small_in_free_hover() -> None:
-    a = SimAdapter(seed=5)
+    a = SimAdapter(seed=5, world=CALM)
     obs = _fly(a, 5.0)
     weight_n = a.vehicle.config.mass_kg * 9.81
     for o in obs[-50:]:
@@ -192,7 +193,7 @@ def _transitions(adapter: Any) -> tuple[str, list[tuple[float, str, str]]]:
 
 
 def test_preflight_reaches_waiting_for_go_as_on_kinematic() -> None:
-    sim_final, sim_trace = _transitions(SimAdapter(rate_hz=RATE_HZ))
+    sim_final, sim_trace = _transitions(SimAdapter(world=CALM, rate_hz=RATE_HZ))
     kin_final, kin_trace = _transitions(KinematicAdapter(rate_hz=RATE_HZ))
     assert sim_final == kin_final == "waiting_for_go"
     assert sim_trace == kin_trace
@@ -211,7 +212,7 @@ def test_cli_runs_preflight_on_sim(runner: CliRunner, in_repo: Path, tmp_path: P
 
 # ---------------------------------------------------------------------- arm and gripper
 def test_arm_starts_hanging_still_and_its_signals_are_the_bodies() -> None:
-    a = SimAdapter(seed=1)
+    a = SimAdapter(seed=1, world=CALM)
     obs = _fly(a, 2.0)
     for o in obs:
         assert abs(o["arm.joint1"]) < 1e-3 and abs(o["arm.joint2"]) < 1e-3
@@ -227,7 +228,7 @@ def test_arm_starts_hanging_still_and_its_signals_are_the_bodies() -> None:
 
 
 def test_arm_joint_velocity_moves_the_joints_within_their_limits() -> None:
-    a = SimAdapter(seed=2)
+    a = SimAdapter(seed=2, world=CALM)
     obs = _fly(a, 6.0, {0.0: {"arm_joint_velocity": [0.3, 5.0]},  # q2dot is clipped to 0.7
                         1.0: {"arm_joint_velocity": [0.0, 5.0]}})
     at_1s = obs[round(1.0 * RATE_HZ)]
@@ -242,7 +243,7 @@ def test_arm_joint_velocity_moves_the_joints_within_their_limits() -> None:
 
 
 def test_arm_cartesian_drives_the_end_effector_to_the_target() -> None:
-    a = SimAdapter(seed=3)
+    a = SimAdapter(seed=3, world=CALM)
     target = [0.40, -0.15]  # arm frame: 40 cm down from the shoulder, 15 cm behind it
     _fly(a, 4.0, {0.0: {"arm_cartesian": target}})
     assert a.arm.end_effector_arm_frame_m().tolist() == pytest.approx(target, abs=0.02)
@@ -255,7 +256,7 @@ def test_arm_cartesian_drives_the_end_effector_to_the_target() -> None:
 
 
 def test_arm_power_false_makes_arm_powered_false() -> None:
-    a = SimAdapter()
+    a = SimAdapter(world=CALM)
     obs = _fly(a, 1.0, {0.5: {"arm_power": False}})
     assert obs[round(0.5 * RATE_HZ)]["arm.powered"] is True  # observed before the command
     assert obs[-1]["arm.powered"] is False
@@ -265,7 +266,7 @@ def test_arm_power_false_makes_arm_powered_false() -> None:
 
 
 def test_bad_arm_and_gripper_commands_are_rejected() -> None:
-    a = SimAdapter()
+    a = SimAdapter(world=CALM)
     a.observe(0.0)
     with pytest.raises(CommandRejected) as info:
         a.command(0.0, {"arm_joint_velocity": [1.0], "arm_cartesian": "down",
@@ -278,12 +279,12 @@ def _above_package(seed: int, index: int) -> tuple[SimAdapter, float, float]:
     """A sim adapter whose vehicle starts 1.6 m up, straight above package ``index``; the
     package's x and the vehicle height at which the hanging arm's pad presses 1 cm into the
     package's mating plate."""
-    w = SimAdapter(seed=seed).world_model
+    w = SimAdapter(seed=seed, world=CALM).world_model
     assert w.table is not None
     package = w.packages[index]
     config = VehicleConfig(mass_kg=w.vehicle.mass_kg, moment_kg_m2=w.vehicle.inertia_kg_m2,
                            start_position_m=(package.x_m, 1.6))
-    a = SimAdapter(seed=seed, vehicle_config=config)
+    a = SimAdapter(seed=seed, world=CALM, vehicle_config=config)
     reach = (-w.vehicle.arm.mount_z_m + sum(w.vehicle.arm.link_lengths_m)
              + a.gripper.config.pad_radius_m)
     return a, package.x_m, w.table.height_m + package.height_m + reach - 0.01
@@ -315,13 +316,10 @@ def test_gripper_engages_on_the_plate_carries_the_package_and_releases_it() -> N
 
 
 def test_attach_failure_probability_one_never_attaches(tmp_path: Path) -> None:
-    source = (REPO / "missions" / "worlds" / "table_shelf.yaml").read_text(encoding="utf-8")
-    assert "attach_failure_probability" in source
-    lines = [line if "attach_failure_probability" not in line
-             else line.split("attach_failure_probability")[0] + "attach_failure_probability: 1"
-             for line in source.splitlines()]
+    source = CALM.read_text(encoding="utf-8")
+    assert "faults:" not in source
     world = tmp_path / "always_fails.yaml"
-    world.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    world.write_text(source + "faults: {attach_failure_probability: 1}\n", encoding="utf-8")
     w = SimAdapter(seed=3, world=world).world_model
     assert w.faults.attach_failure_probability == 1.0
     assert w.table is not None
@@ -344,7 +342,7 @@ def test_same_seed_gives_identical_observations_with_the_arm() -> None:
         1.0: {"arm_cartesian": [0.35, 0.2]},
         2.0: {"arm_power": False}, 2.5: {"arm_power": True, "gripper": "release"},
         3.0: {"arm_joint_velocity": [-0.3, 0.3]}}
-    first = _fly(SimAdapter(seed=7), 4.0, plan)
-    second = _fly(SimAdapter(seed=7), 4.0, plan)
+    first = _fly(SimAdapter(seed=7, world=CALM), 4.0, plan)
+    second = _fly(SimAdapter(seed=7, world=CALM), 4.0, plan)
     assert first == second
     assert len({(o["arm.joint1"], o["arm.joint2"]) for o in first}) > 100  # the arm moved

@@ -15,7 +15,7 @@ vehicle:
   gripper:
     tolerance: 2 cm            # configurable up to the paper's 3 cm
 
-start: {x: 0 m, z: 1.5 m, pitch: 0 deg}
+start: {x: 0 m, z: 0 m, pitch: 0 deg, pad_marker_id: 30}   # landed on its home pad
 
 table:
   x: 1.2 m

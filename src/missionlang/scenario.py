@@ -19,6 +19,7 @@ from typing import Any
 from missionlang import ir
 from missionlang.compiler import compile_file, display_path
 from missionlang.diagnostics import Diagnostic, suggestion_hint
+from missionlang.faults import FAULT_KINDS, Fault, fault_problems
 from missionlang.interpreter import Interpreter
 from missionlang.loader import SourceMap, load_file
 from missionlang.schema import load_schema, validate_against
@@ -41,6 +42,7 @@ class Step:
     values: Mapping[str, Any] | None
     until_s: float | None
     line: int
+    fault: Fault | None = None
 
 
 @dataclass(frozen=True)
@@ -219,7 +221,61 @@ class _Checker:
         values = data.get("set")
         for name in values or {}:
             self.signal(name, (*path, "set", name), key=True)
-        return Step(at, event, values, until, self.source.mark(path).line)
+        fault = self.fault(data, path, at, until) if "fault" in data else None
+        return Step(at, event, values, until, self.source.mark(path).line, fault)
+
+    def fault(self, data: Mapping[str, Any], path: tuple[Any, ...], at: float,
+              until: float | None) -> Fault | None:
+        """The step's fault with its arguments in SI, or None (and ML316) when it is bad."""
+        kind_name = data["fault"]
+        kind = FAULT_KINDS.get(kind_name)
+        if kind is None:
+            self.problems.append(self.source.diagnostic(
+                (*path, "fault"), "ML316", f"unknown fault '{kind_name}'",
+                hint=suggestion_hint(kind_name, FAULT_KINDS, "faults")))
+            return None
+        args: dict[str, Any] = {}
+        ok = True
+        for name, raw in (data.get("with") or {}).items():
+            spec = kind.args.get(name)
+            if spec is None:
+                self.problems.append(self.source.diagnostic(
+                    (*path, "with", name), "ML316", f"fault '{kind_name}' has no argument "
+                    f"'{name}'", key=True,
+                    hint=suggestion_hint(name, kind.args, "arguments") if kind.args
+                    else f"'{kind_name}' takes no arguments"))
+                ok = False
+                continue
+            if spec.dim is None:
+                if isinstance(raw, bool) or not isinstance(raw, int):
+                    self.problems.append(self.source.diagnostic(
+                        (*path, "with", name), "ML316", f"fault '{kind_name}': '{name}' must "
+                        f"be a whole number, got {raw!r}"))
+                    ok = False
+                else:
+                    args[name] = raw
+                continue
+            try:
+                q = parse_quantity(raw)
+            except UnitError as exc:
+                self.problems.append(self.source.diagnostic((*path, "with", name), "ML306",
+                                                            exc.message, hint=exc.hint))
+                ok = False
+                continue
+            if q.dim != spec.dim and not isinstance(raw, (int, float)):
+                self.problems.append(self.source.diagnostic(
+                    (*path, "with", name), "ML316", f"fault '{kind_name}': '{name}' is "
+                    f"in {spec.unit}, got '{raw}'", hint=f"e.g. '{name}: 2 {spec.unit}'"))
+                ok = False
+                continue
+            args[name] = q.value
+        if not ok:
+            return None
+        fault = Fault(kind_name, at, until, args)
+        for problem in fault_problems(fault):
+            self.problems.append(self.source.diagnostic((*path, "fault"), "ML316", problem))
+            ok = False
+        return fault if ok else None
 
     def expectation(self, i: int, data: Mapping[str, Any]) -> Expectation:
         path: tuple[Any, ...] = ("expect", i)
@@ -252,6 +308,13 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     started = time.perf_counter()
     adapter_cls = adapters().get(scenario.adapter or mission.adapter or DEFAULT_ADAPTER)
     adapter = adapter_cls(seed=scenario.seed, world=scenario.world, rate_hz=mission.rate_hz)
+    faults = [step.fault for step in scenario.timeline if step.fault is not None]
+    if faults:
+        try:
+            adapter.schedule_faults(faults)
+        except Exception:
+            adapter.close()
+            raise
     interp = Interpreter(mission)
     entered: dict[str, list[float]] = {}
     bounds: dict[int, tuple[float, float]] = {}

@@ -3,9 +3,9 @@
 Owns the process-wide adapter registry (the same :class:`~missionlang.registry.Registry` the
 behaviors use: names listed from entry points without importing, loaded on first use, a failed
 import named by package and entry) and the choice of the adapter a run uses. The built-in
-adapters, ``kinematic`` (a deterministic test double) and ``replay`` (plays a run log back),
-register through the same entry points a third-party adapter package would use; nothing here
-imports them directly.
+adapters, ``kinematic`` (a deterministic test double), ``replay`` (plays a run log back) and
+``sim`` (the pymunk simulation, the default), register through the same entry points a
+third-party adapter package would use; nothing here imports them directly.
 
 Imports the registry and the adapter interface; must not import the interpreter, runner or CLI.
 """
@@ -20,9 +20,9 @@ __all__ = ["ADAPTER_GROUP", "DEFAULT_ADAPTER", "Adapter", "AdapterError", "adapt
 
 ADAPTER_GROUP = "missionlang.adapters"
 
-# The adapter `missionlang run` uses when neither --adapter nor the mission names an installed
-# one. The pymunk `sim` adapter takes this place when it lands.
-DEFAULT_ADAPTER = "kinematic"
+# The adapter `missionlang run` (and a scenario) uses when neither --adapter nor the mission
+# names an installed one: the embedded pymunk simulation.
+DEFAULT_ADAPTER = "sim"
 
 _adapters: Registry[type[Adapter]] | None = None
 

@@ -9,7 +9,10 @@ and ``command(t, commands)`` hands it what the active behavior asked for. ``clos
 ``poll_events(t)`` lets a platform raise events of its own (an RC switch, a button, a recorded
 event on replay); the default raises none.
 
-Imports only the signal declarations; must not import the interpreter, runner or CLI.
+``schedule_faults(faults)`` hands a simulated platform the faults it is to suffer (a scenario's
+``fault`` steps); ``fault_kinds`` says which kinds it can (missionlang.faults).
+
+Imports only the signal and fault declarations; must not import the interpreter, runner or CLI.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any, ClassVar
 
+from missionlang.faults import Fault, fault_problems
 from missionlang.signals import SignalCatalogue
 
 __all__ = ["Adapter", "AdapterError", "CommandRejected", "INTERPRETER_SIGNALS",
@@ -60,6 +64,8 @@ class Adapter(ABC):
 
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
+    #: The kinds of missionlang.faults.FAULT_KINDS this adapter can inject.
+    fault_kinds: ClassVar[frozenset[str]] = frozenset()
 
     def __init__(self, *, seed: int = 0, world: Path | None = None, rate_hz: float = 50.0,
                  events: Collection[str] = ()) -> None:
@@ -104,6 +110,24 @@ class Adapter(ABC):
             raise AdapterError(f"{self.name}: observe({t!r}) is earlier than the last "
                                f"observation at {last_t!r}; time only moves forward")
         return None
+
+    def schedule_faults(self, faults: Sequence[Fault]) -> None:
+        """Take faults to inject at their times (before the run, or at least before each
+        one's start). Raises AdapterError for a malformed fault or one this adapter cannot
+        inject (with no ``fault_kinds``, that is every fault); subclasses that support
+        faults call :meth:`_check_faults` and keep them."""
+        self._check_faults(faults)
+
+    def _check_faults(self, faults: Sequence[Fault]) -> None:
+        for fault in faults:
+            problems = fault_problems(fault)
+            if problems:
+                raise AdapterError(f"{self.name}: " + "; ".join(problems))
+            if fault.kind not in self.fault_kinds:
+                supported = ", ".join(sorted(self.fault_kinds)) or "none"
+                raise AdapterError(
+                    f"adapter '{self.name}' cannot inject the fault '{fault.kind}'",
+                    f"faults it supports: {supported}; the sim adapter supports all")
 
     def poll_events(self, t: float) -> Sequence[str]:
         """Events the platform raises at ``t`` (delivered to the mission with the others)."""

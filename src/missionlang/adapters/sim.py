@@ -39,9 +39,11 @@ modules, the control and estimation layers; must not import the interpreter, run
 
 from __future__ import annotations
 
+import bisect
 import math
+import random
 from collections.abc import Collection, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -66,20 +68,27 @@ from missionlang.control.config import AccelerationControllerConfig
 from missionlang.diagnostics import MissionError, suggestion_hint
 from missionlang.estimation.contact_force import ContactForceEstimator
 from missionlang.estimation.thrust_gain import ThrustGainEstimator
+from missionlang.faults import FAULT_KINDS, Fault
 from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue
+from missionlang.sim.adhesion import AdhesionConfig, AdhesivePayload
 from missionlang.sim.arm_body import ArmBody, ArmBodyConfig
 from missionlang.sim.camera import (
     AnalyticCamera,
     Marker,
     PinholeIntrinsics,
+    Rectangle,
+    RenderedCamera,
     look_at,
 )
+from missionlang.sim.depth import DepthSensor, DepthSensorConfig
 from missionlang.sim.gripper import GripperConfig, MagneticGripper, MatingPlate
 from missionlang.sim.vehicle import SIGNAL_NAMES, Vehicle, VehicleConfig
+from missionlang.sim.wind import WindConfig, WindModel
 from missionlang.sim.world import World, load_world
 
-__all__ = ["ARM_START_RAD", "COMMANDS", "DEFAULT_WORLD", "SIM_CONTROLLER_CONFIG", "SimAdapter",
-           "SimCameraConfig", "build_space"]
+__all__ = ["ARM_FOLDED_RAD", "ARM_FORWARD_RAD", "ARM_START_RAD", "CAMERA_MODES", "COMMANDS",
+           "DEFAULT_WORLD", "GEAR_HEIGHT_M", "LANDED_HEIGHT_M", "SIM_CONTROLLER_CONFIG",
+           "SimAdapter", "SimCameraConfig", "build_space"]
 
 #: The paper's pick-and-place set-up, flown when no world file is given.
 # The shipped worlds travel inside the package (src/missionlang/worlds is a link to
@@ -95,11 +104,39 @@ COMMANDS: frozenset[str] = frozenset({
     "arm_cartesian",  # [x, z] in m, arm frame: the Cartesian arm controller; holds
     "arm_power",  # true / false: the arm's motors on or off
     "gripper",  # "release": flip the magnet's polarity
+    "motors",  # "arm" / "disarm": the autopilot's motors
 })
+CAMERA_MODES = ("analytic", "rendered")
 #: The arm's start pose (mine): hanging straight down under the shoulder, held still by the
 #: motors. Its centre of mass then sits under the vehicle's, so it puts no pitch torque on the
 #: hover (a folded arm, whose links' mass sits to one side, biased the position loop by 9 cm).
 ARM_START_RAD = (0.0, 0.0)
+#: The arm folded for take-off and landing (mine): the upper link forward along the body, the
+#: forearm folded back onto it (the elbow's limit), all of it above the landing gear's feet.
+ARM_FOLDED_RAD = (math.pi / 2, -(math.pi - 0.05))
+#: The arm stretched forward, level with its shoulder: how it holds the sensor payload.
+ARM_FORWARD_RAD = (math.pi / 2, 0.0)
+#: The landing gear (mine): feet this far below the body's centre, so a landed vehicle's
+#: centre rests at LANDED_HEIGHT_M (the feet's radius added); a world start at or below it
+#: starts on the ground.
+GEAR_HEIGHT_M = 0.30
+_GEAR_RADIUS_M = 0.01
+LANDED_HEIGHT_M = GEAR_HEIGHT_M + _GEAR_RADIUS_M
+_GEAR_TOP_HALF_SPAN_M = 0.20
+_GEAR_FOOT_HALF_SPAN_M = 0.25
+# The home pad's marker (mine): flat on the ground this far ahead of the start, where the
+# nose camera of the landed vehicle looks (30 deg down from 26 cm up).
+_PAD_AHEAD_M = 0.70
+_PAD_MARKER_SIDE_M = 0.10
+_PAD_THICKNESS_M = 0.002
+_PAYLOAD_SIDE_M = 0.06  # the sensor payload's box (mine)
+_MARKER_LOSS_S = 1.0  # a random marker loss (world file) lasts this long (mine)
+_DEPTH_RATE_HZ = 5.0  # the depth sensor's frame rate (mine)
+_DEPTH_MAX_POINTS = 200  # depth.points is thinned to at most this many (mine)
+_ROI_WIDTH_M = 0.4  # the region of interest across the wall (along y; mine)
+_RENDERED_MAX_RANGE_M = 5.0  # the candidate pre-filter's range in rendered mode
+_WIND_SEED_SALT = 0x57494E44
+_CAMERA_SEED_SALT = 0x43414D45
 _RPYT_KEYS = ("roll_rad", "pitch_rad", "yaw_rate_rad_s", "thrust_normalised")
 
 # Static geometry the World does not size (mine): a wide ground, shelf boards 2 cm thick,
@@ -142,9 +179,11 @@ SIM_CONTROLLER_CONFIG = AccelerationControllerConfig(
     velocity_gain_z_per_s=1.5, max_feedback_acc_m_s2=2.0)
 
 
-def build_space(world: World) -> tuple[pymunk.Space, list[pymunk.Body]]:
+def build_space(world: World
+                ) -> tuple[pymunk.Space, list[pymunk.Body], pymunk.Shape | None]:
     """A pymunk space with the world's static surfaces and its packages (one dynamic box body
-    each, in world order, resting on the table); gravity (0, -9.81) m/s^2."""
+    each, in world order, resting on the table); gravity (0, -9.81) m/s^2. Also returns the
+    wall's shape (None without a wall)."""
     space = pymunk.Space()
     space.gravity = (0.0, -9.81)
     # pymunk's default slop (0.1) is sized for pixels; in metres it lets boxes sink 10 cm and
@@ -170,9 +209,11 @@ def build_space(world: World) -> tuple[pymunk.Space, list[pymunk.Body]]:
         for z, (lo, hi) in sorted(boards.items()):
             shapes.append(pymunk.Poly(static, [(lo, z - _BOARD_THICKNESS_M),
                                                (hi, z - _BOARD_THICKNESS_M), (hi, z), (lo, z)]))
+    wall_shape: pymunk.Shape | None = None
     if world.wall is not None:
         x = world.wall.x_m
-        shapes.append(pymunk.Segment(static, (x, 0.0), (x, _WALL_HEIGHT_M), 0.0))
+        wall_shape = pymunk.Segment(static, (x, 0.0), (x, _WALL_HEIGHT_M), 0.0)
+        shapes.append(wall_shape)
     for shape in shapes:
         shape.friction = _SURFACE_FRICTION
     space.add(*shapes)
@@ -186,7 +227,7 @@ def build_space(world: World) -> tuple[pymunk.Space, list[pymunk.Body]]:
         box.friction = _SURFACE_FRICTION
         space.add(body, box)
         bodies.append(body)
-    return space, bodies
+    return space, bodies, wall_shape
 
 
 def _rotation(x_axis: Sequence[float], y_axis: Sequence[float], z_axis: Sequence[float]
@@ -222,13 +263,21 @@ def _planar(angle_rad: float) -> npt.NDArray[np.float64]:
 
 class SimAdapter(Adapter):
     name = "sim"
-    summary = ("Planar pymunk physics: quadrotor with autopilot, battery, IMU and analytic "
-               "camera, 2-DoF arm and magnetic gripper; table, packages, shelf.")
+    summary = ("Planar pymunk physics: quadrotor with autopilot, battery, IMU, wind, camera "
+               "and depth sensor, 2-DoF arm and magnetic gripper; table, packages, shelf, "
+               "wall with an adhesive sensor payload; every fault kind.")
+    fault_kinds = frozenset(FAULT_KINDS)
 
     def __init__(self, *, seed: int = 0, world: Path | None = None, rate_hz: float = 50.0,
                  events: Collection[str] = (), camera: SimCameraConfig | None = None,
-                 vehicle_config: VehicleConfig | None = None) -> None:
+                 vehicle_config: VehicleConfig | None = None,
+                 camera_mode: str = "analytic", depth: DepthSensorConfig | None = None
+                 ) -> None:
         super().__init__(seed=seed, world=world, rate_hz=rate_hz, events=events)
+        if camera_mode not in CAMERA_MODES:
+            raise AdapterError(f"sim: unknown camera mode {camera_mode!r}",
+                               f"camera modes: {', '.join(CAMERA_MODES)}")
+        self.camera_mode = camera_mode
         path = self.world if self.world is not None else DEFAULT_WORLD
         if not path.is_file():
             raise AdapterError(f"sim: no such world file: {path}",
@@ -239,26 +288,40 @@ class SimAdapter(Adapter):
             raise AdapterError(f"sim: {exc}",
                                "run 'missionlang validate' on the world file") from None
         w = self.world_model
-        self.space, self.package_bodies = build_space(w)
+        self.space, self.package_bodies, self.wall_shape = build_space(w)
+        # A start at or below the landing gear's height is on the ground: level, motors off.
         if vehicle_config is None:
+            landed = w.start.z_m <= LANDED_HEIGHT_M
             vehicle_config = VehicleConfig(
                 mass_kg=w.vehicle.mass_kg, moment_kg_m2=w.vehicle.inertia_kg_m2,
-                start_position_m=(w.start.x_m, w.start.z_m), start_pitch_rad=w.start.pitch_rad)
+                start_position_m=(w.start.x_m, LANDED_HEIGHT_M if landed else w.start.z_m),
+                start_pitch_rad=0.0 if landed else w.start.pitch_rad,
+                armed_at_start=not landed)
+        self.landed_at_start = vehicle_config.start_position_m[1] <= LANDED_HEIGHT_M + 1e-9
         noise_seed = self.seed % 2**32  # numpy's seed sequences take no negative numbers
         self.vehicle = Vehicle(vehicle_config, seed=noise_seed, space=self.space)
+        self._add_landing_gear()
         arm_w = w.vehicle.arm
+        holds_payload = w.wall is not None
+        start_q = (ARM_FORWARD_RAD if holds_payload
+                   else ARM_FOLDED_RAD if self.landed_at_start else ARM_START_RAD)
         self.arm = ArmBody(self.space, self.vehicle.body, ArmBodyConfig(
             link_lengths_m=arm_w.link_lengths_m, link_masses_kg=arm_w.link_masses_kg,
             mount_local_m=(arm_w.mount_x_m, arm_w.mount_z_m)),
-            initial_joint_angles_rad=ARM_START_RAD)
+            initial_joint_angles_rad=start_q)
+        self._gripper_config = GripperConfig(
+            tolerance_m=w.vehicle.gripper.tolerance_m,
+            attach_failure_probability=w.faults.attach_failure_probability)
         self.gripper = MagneticGripper(
             self.space, self.arm.end_effector_body, self.arm.end_effector_local_m,
-            GripperConfig(tolerance_m=w.vehicle.gripper.tolerance_m,
-                          attach_failure_probability=w.faults.attach_failure_probability),
-            seed=noise_seed)
+            self._gripper_config, seed=noise_seed)
         for package, body in zip(w.packages, self.package_bodies, strict=True):
             self.gripper.add_plate(MatingPlate.on_top(body, package.height_m,
                                                       package.mating_plate.width_m))
+        self.payload_body: pymunk.Body | None = None
+        self.adhesive: AdhesivePayload | None = None
+        if holds_payload:
+            self._make_payload(noise_seed)
         bc = self.arm.config
         self.arm_controller = CartesianArmController(PlanarArm(ArmConfig(
             link_lengths_m=bc.link_lengths_m, joint_min_rad=bc.joint_min_rad,
@@ -266,20 +329,35 @@ class SimAdapter(Adapter):
         self._arm_target: tuple[float, float] | None = None  # arm_cartesian's, in the arm frame
         self.camera_config = camera if camera is not None else SimCameraConfig()
         cc = self.camera_config
-        self.camera = AnalyticCamera(
-            PinholeIntrinsics.from_fov(cc.width_px, cc.height_px, cc.horizontal_fov_rad),
-            seed=noise_seed)
+        intrinsics = PinholeIntrinsics.from_fov(cc.width_px, cc.height_px,
+                                                cc.horizontal_fov_rad)
+        self.camera: AnalyticCamera | RenderedCamera
+        if camera_mode == "rendered":
+            self.camera = RenderedCamera(intrinsics, seed=noise_seed)
+        else:
+            self.camera = AnalyticCamera(intrinsics, seed=noise_seed)
+        self.depth_sensor = (DepthSensor(depth, seed=noise_seed)
+                             if w.wall is not None else None)
+        self._depth_frame = -1
+        self._depth_points: tuple[dict[str, float], ...] = ()
+        self.wind = WindModel(WindConfig(steady_m_s=(w.wind.x_m_s, w.wind.z_m_s),
+                                         gust_std_m_s=w.wind.gust_std_m_s),
+                              seed=noise_seed ^ _WIND_SEED_SALT)
         self.controller = AccelerationController(SIM_CONTROLLER_CONFIG)
         self.thrust_gain = ThrustGainEstimator()
         self.contact_force = ContactForceEstimator()
         self._catalogue = SignalCatalogue(
             spec for name, spec in STANDARD_SIGNALS.items() if name not in INTERPRETER_SIGNALS)
         x, _, z = self.vehicle.position_m
-        self._mode = "position"  # position | rpyt
+        # position: the adapter's own loop holds _target; rpyt: the mission's commands go
+        # straight to the autopilot; idle: on the ground, zero thrust until told otherwise.
+        self._mode = "idle" if self.landed_at_start else "position"
         self._target: tuple[float, float, float] = (x, 0.0, z)
         self._yaw_target_rad = vehicle_config.start_yaw_rad
         self._sent: _Rpyt | None = None  # the last command sent to the autopilot
         self._sent_kt = self.thrust_gain.kt
+        if self.landed_at_start:
+            self._send(_Rpyt(0.0, 0.0, 0.0, 0.0))
         self._last: tuple[float, dict[str, Any]] | None = None
         self._closed = False
         self._slot_markers = self._make_slot_markers()
@@ -287,6 +365,66 @@ class SimAdapter(Adapter):
         self._frame = -1  # index of the last camera frame
         self._frame_t = 0.0  # its time
         self._detections: tuple[dict[str, Any], ...] = ()  # its records, mission frame
+        # Faults: the schedule, the active ones, and the camera's own random drop-outs.
+        self._faults: list[Fault] = []
+        self._fault_starts: list[tuple[int, int]] = []  # (physics step, index), sorted
+        self._fault_ends: list[tuple[int, int]] = []
+        self._active: dict[int, Fault] = {}
+        self._next_change = math.inf
+        self._grasp_watch: int | None = None  # attempts count a one-shot grasp_fails awaits
+        self._arm_power_wanted = True  # the mission's arm_power; a fault overrides it
+        self._imu_good = self.vehicle.imu()
+        self._camera_rng = random.Random(noise_seed ^ _CAMERA_SEED_SALT)
+        self._lost_until: dict[int, float] = {}  # marker id -> end of a random loss
+        p = w.faults.marker_loss_probability
+        self._loss_per_frame = 1.0 - (1.0 - p) ** (1.0 / cc.rate_hz) if p < 1.0 else 1.0
+        self._external_n = (0.0, 0.0)
+        self._last_estimate: npt.NDArray[np.float64] = np.zeros(3)
+
+    def _add_landing_gear(self) -> None:
+        """Two skid legs under the body (mine: feet 30 cm below its centre, 25 cm either
+        side), so the vehicle can stand on the ground with its arm folded above it. They
+        carry no mass of their own (the body's mass is the world file's)."""
+        body = self.vehicle.body
+        half_h = self.vehicle.config.size_m[1] / 2
+        legs = []
+        for side in (-1.0, 1.0):
+            leg = pymunk.Segment(body, (side * _GEAR_TOP_HALF_SPAN_M, -half_h),
+                                 (side * _GEAR_FOOT_HALF_SPAN_M, -GEAR_HEIGHT_M),
+                                 _GEAR_RADIUS_M)
+            leg.friction = _SURFACE_FRICTION
+            leg.filter = self.vehicle.shape.filter
+            legs.append(leg)
+        self.space.add(*legs)
+        self.landing_gear = tuple(legs)
+
+    def _make_payload(self, seed: int) -> None:
+        """The adhesive sensor payload, held by the magnet at the end of the stretched arm,
+        its adhesive face towards the wall (+x)."""
+        wall = self.world_model.wall
+        assert wall is not None and self.wall_shape is not None
+        side = _PAYLOAD_SIDE_M
+        mass = wall.payload.mass_kg
+        body = pymunk.Body(mass, pymunk.moment_for_box(mass, (side, side)))
+        tip = self.arm.end_effector_body.local_to_world(self.arm.end_effector_local_m)
+        offset = self.gripper.config.pad_radius_m + side / 2
+        body.position = (tip.x + offset, tip.y)
+        body.velocity = self.vehicle.body.velocity
+        shape = pymunk.Poly.create_box(body, (side, side))
+        shape.friction = _SURFACE_FRICTION
+        self.space.add(body, shape)
+        self.payload_body = body
+        plate = MatingPlate(body, (-side / 2, 0.0), side, (-1.0, 0.0))
+        self.gripper.add_plate(plate)
+        # The sensor starts in the magnet's hold (as the original's sensor-place task does).
+        self.gripper._attach(plate)
+        self.adhesive = AdhesivePayload(
+            self.space, shape, self.wall_shape,
+            AdhesionConfig(force_threshold_n=wall.payload.force_threshold_n,
+                           dwell_time_s=wall.payload.dwell_time_s,
+                           hold_force_n=wall.payload.hold_force_n,
+                           failure_probability=wall.payload.failure_probability),
+            seed=seed)
 
     # ------------------------------------------------------------------ interface
     def signals(self) -> SignalCatalogue:
@@ -327,21 +465,117 @@ class SimAdapter(Adapter):
         if problems:
             raise CommandRejected(problems)
 
+    def schedule_faults(self, faults: Sequence[Fault]) -> None:
+        """Take faults to inject (each checked; see missionlang.faults and docs/faults.md).
+        A fault starts with the first physics step at or after its ``at`` and ends with the
+        first at or after its ``until``; one already past is refused."""
+        self._check_faults(faults)
+        now = self.vehicle.step_index
+        for fault in faults:
+            start = self._step_of(fault.at_s)
+            if start < now:
+                raise AdapterError(f"sim: the fault '{fault.kind}' at {fault.at_s:g} s is in "
+                                   f"the past (the simulation is at {self.vehicle.time_s:g} s)")
+            index = len(self._faults)
+            self._faults.append(fault)
+            bisect.insort(self._fault_starts, (start, index))
+            if fault.until_s is not None:
+                bisect.insort(self._fault_ends, (self._step_of(fault.until_s), index))
+        self._next_change = self._next_fault_step()
+
     def close(self) -> None:
         self._closed = True
 
     # ------------------------------------------------------------------ model
+    def _step_of(self, t: float) -> int:
+        return math.ceil(t / self.vehicle.dt_s - 1e-9)
+
     def _step_to(self, t: float) -> None:
-        """Step the physics to the last 1 kHz step at or before ``t``: the vehicle's hooks
-        around each ``space.step`` and the gripper's update after it."""
+        """Step the physics to the last 1 kHz step at or before ``t``: fault changes due at
+        a step, wind drag and external forces on the body, the vehicle's hooks around each
+        ``space.step``, the gripper's and the adhesive's updates after it."""
         v = self.vehicle
         target = math.floor(t / v.dt_s + 1e-9)
-        space, dt = self.space, v.dt_s
-        for _ in range(target - v.step_index):
+        space, dt, body, wind = self.space, v.dt_s, v.body, self.wind
+        gripper, adhesive = self.gripper, self.adhesive
+        for k in range(v.step_index, target):
+            if k >= self._next_change:
+                self._fault_changes(k)
+            vel = body.velocity
+            fx, fz = wind.drag_n(k * dt, (vel.x, vel.y))
+            ex, ez = self._external_n
+            body.apply_force_at_world_point((fx + ex, fz + ez), body.position)
             v.before_physics_step()
             space.step(dt)
             v.after_physics_step()
-            self.gripper.update()
+            gripper.update()
+            if adhesive is not None:
+                adhesive.update()
+            if self._grasp_watch is not None and gripper.attach_attempts != self._grasp_watch:
+                self._grasp_watch = None  # the one attempt it was to spoil is made
+                gripper.config = self._gripper_config
+
+    def _next_fault_step(self) -> float:
+        candidates = [float(step) for step, index in self._fault_starts[:1]]
+        candidates += [float(step) for step, index in self._fault_ends[:1]]
+        return min(candidates, default=math.inf)
+
+    def _fault_changes(self, k: int) -> None:
+        """Start and end the faults due at physics step ``k``."""
+        while self._fault_ends and self._fault_ends[0][0] <= k:
+            _, index = self._fault_ends.pop(0)
+            if index in self._active:
+                self._end_fault(self._active.pop(index))
+        while self._fault_starts and self._fault_starts[0][0] <= k:
+            _, index = self._fault_starts.pop(0)
+            fault = self._faults[index]
+            if fault.kind != "battery_drop":
+                self._active[index] = fault
+            self._start_fault(fault)
+        self._next_change = self._next_fault_step()
+        self._refresh_fault_levels()
+
+    def _start_fault(self, fault: Fault) -> None:
+        kind = fault.kind
+        if kind == "battery_drop":
+            self.vehicle.set_battery_percent(fault.arg("percent"))
+        elif kind == "pilot_takeover":
+            self.vehicle.set_sdk_mode(False)
+        elif kind == "arm_power_off":
+            self.arm.set_power(False)
+        elif kind == "grasp_fails":
+            self.gripper.config = replace(self._gripper_config, attach_failure_probability=1.0)
+            if fault.until_s is None:
+                self._grasp_watch = self.gripper.attach_attempts
+
+    def _end_fault(self, fault: Fault) -> None:
+        kind = fault.kind
+        if kind == "pilot_takeover" and not self._any_active("pilot_takeover"):
+            self.vehicle.set_sdk_mode(True)
+        elif kind == "arm_power_off" and not self._any_active("arm_power_off"):
+            self.arm.set_power(self._arm_power_wanted)
+        elif kind == "grasp_fails" and not self._any_active("grasp_fails"):
+            self._grasp_watch = None
+            self.gripper.config = self._gripper_config
+
+    def _any_active(self, kind: str) -> bool:
+        return any(f.kind == kind for f in self._active.values())
+
+    def _refresh_fault_levels(self) -> None:
+        """The summed levels of the active forces and gusts (recomputed, never accumulated,
+        so a fault's end restores exactly the value before it)."""
+        forces = [f for f in self._active.values() if f.kind == "external_force"]
+        self._external_n = (sum(f.arg("x") for f in forces), sum(f.arg("z") for f in forces))
+        gusts = [f for f in self._active.values() if f.kind == "wind_gust"]
+        self.wind.extra_m_s = (sum(f.arg("x") for f in gusts), sum(f.arg("z") for f in gusts))
+
+    def _imu(self) -> tuple[Any, bool]:
+        """The IMU sample now and whether it is valid (an imu_nan fault: the last good one,
+        and False)."""
+        if self._any_active("imu_nan"):
+            return self._imu_good, False
+        self._imu_good = self.vehicle.imu()
+        return self._imu_good, True
 
     def _arm_loop(self, t: float) -> None:
         """The Cartesian arm controller at the mission rate, towards ``arm_cartesian``."""
@@ -351,7 +585,7 @@ class SimAdapter(Adapter):
 
     def _position_loop(self, t: float) -> _Rpyt:
         v = self.vehicle
-        imu = v.imu()
+        imu, _ = self._imu()
         state = VehicleState(v.position_m, v.velocity_m_s, imu.yaw_rad, imu.roll_rad,
                              imu.pitch_rad, imu.angular_velocity_rad_s, self.thrust_gain.kt)
         cmd = self.controller.update(t, state, TrackingReference(
@@ -373,10 +607,13 @@ class SimAdapter(Adapter):
             self.thrust_gain.record_command(last_t, self._sent.thrust_normalised)
             self.contact_force.record_command(last_t,
                                               self._sent_kt * self._sent.thrust_normalised)
-        imu = self.vehicle.imu()
+        imu, valid = self._imu()
+        if not valid:  # the estimators hold through an IMU fault
+            return self.thrust_gain.kt, self._last_estimate
         kt = self.thrust_gain.update(t, imu.roll_rad, imu.pitch_rad, imu.body_accel_m_s2)
         estimate = self.contact_force.update(t, imu.roll_rad, imu.pitch_rad, imu.yaw_rad,
                                              imu.body_accel_m_s2)
+        self._last_estimate = estimate
         return kt, estimate
 
     def marker_list(self) -> list[Marker]:
@@ -399,9 +636,15 @@ class SimAdapter(Adapter):
         return out + self._slot_markers
 
     def _make_slot_markers(self) -> list[Marker]:
-        if self.world_model.shelf is None:
-            return []
+        """The markers that never move: each shelf slot's label, and the home pad's."""
         out = []
+        start = self.world_model.start
+        if start.pad_marker_id is not None:
+            pose = _TOP_FACE.copy()
+            pose[:3, 3] = (start.x_m + _PAD_AHEAD_M, 0.0, _PAD_THICKNESS_M)
+            out.append(Marker(start.pad_marker_id, _PAD_MARKER_SIDE_M, pose))
+        if self.world_model.shelf is None:
+            return out
         for slot in self.world_model.shelf.slots:
             pose = _FRONT_FACE.copy()
             pose[:3, 3] = (slot.x_m, 0.0, slot.z_m + _SLOT_LABEL_HEIGHT_M)
@@ -432,7 +675,8 @@ class SimAdapter(Adapter):
         half_w, half_h = k.width_px / 2.0 / k.fx_px, k.height_px / 2.0 / k.fy_px
         cone = math.atan(math.hypot(half_w, half_h)) + _CANDIDATE_MARGIN_RAD
         cos_cone = math.cos(min(cone, math.pi / 2))
-        max_range = self.camera.noise.max_range_m
+        max_range = (self.camera.noise.max_range_m if isinstance(self.camera, AnalyticCamera)
+                     else _RENDERED_MAX_RANGE_M)
         eye = camera_pose[:3, 3]
         axis = camera_pose[:3, 2]
         out = []
@@ -450,29 +694,94 @@ class SimAdapter(Adapter):
     def _camera_frame(self, t: float) -> tuple[dict[str, Any], ...]:
         """The detections of the camera frame due at ``t``, or of the last one (as records in
         the mission frame, the ``camera.detections`` signal; their ``age`` is set by the
-        caller)."""
+        caller). A dropped frame (the world's frame_drop_probability, or a frame_drop fault)
+        leaves the last frame's; a lost marker (the world's marker_loss_probability, for
+        1 s, or a marker_lost fault) is left out."""
         frame = math.floor(t * self.camera_config.rate_hz + 1e-9)
-        if frame != self._frame:
-            self._frame, self._frame_t = frame, t
-            pose = self.camera_pose()
-            records = []
-            for d in self.detections(t):
-                t_w_k = pose @ d.transform_c_k
-                records.append({
-                    "id": d.marker_id, "x": float(t_w_k[0, 3]), "y": float(t_w_k[1, 3]),
-                    "z": float(t_w_k[2, 3]),
-                    # The markers' x axis is world -y when they are square to the plane;
-                    # yaw is its heading from there (0 for every marker of a level world).
-                    "yaw": _wrap(math.atan2(float(t_w_k[1, 0]), float(t_w_k[0, 0]))
-                                 + math.pi / 2),
-                    "distance": d.distance_m, "age": 0.0})
-            self._detections = tuple(records)
+        if frame == self._frame:
+            return self._detections
+        self._frame = frame
+        # The draws come in a fixed order every frame (drop, then one per detection by id),
+        # so a seed gives the same drop-outs whatever the mission does with them.
+        rng = self._camera_rng
+        dropped = rng.random() < self.world_model.faults.frame_drop_probability
+        if dropped or self._any_active("frame_drop"):
+            return self._detections
+        self._frame_t = t
+        lost_all = False
+        lost: set[int] = set()
+        for f in self._active.values():
+            if f.kind == "marker_lost":
+                if "marker" in f.args:
+                    lost.add(int(f.args["marker"]))
+                else:
+                    lost_all = True
+        pose = self.camera_pose()
+        records = []
+        for d in self.detections(t):
+            until = self._lost_until.get(d.marker_id)
+            if until is None or t >= until:
+                if rng.random() < self._loss_per_frame:
+                    self._lost_until[d.marker_id] = until = t + _MARKER_LOSS_S
+            if lost_all or d.marker_id in lost or (until is not None and t < until):
+                continue
+            t_w_k = pose @ d.transform_c_k
+            records.append({
+                "id": d.marker_id, "x": float(t_w_k[0, 3]), "y": float(t_w_k[1, 3]),
+                "z": float(t_w_k[2, 3]),
+                # The markers' x axis is world -y when they are square to the plane;
+                # yaw is its heading from there (0 for every marker of a level world).
+                "yaw": _wrap(math.atan2(float(t_w_k[1, 0]), float(t_w_k[0, 0]))
+                             + math.pi / 2),
+                "distance": d.distance_m, "age": 0.0})
+        self._detections = tuple(records)
         return self._detections
+
+    def depth_pose(self) -> npt.NDArray[np.float64]:
+        """``T_W_D`` of the depth sensor: beside the nose camera, looking along the body x."""
+        cc = self.camera_config
+        pitch = -self.vehicle.body.angle
+        eye = self.vehicle.body.local_to_world((cc.mount_forward_m, cc.mount_up_m))
+        e = np.array([eye.x, 0.0, eye.y])
+        return look_at(e, e + np.array([math.cos(pitch), 0.0, -math.sin(pitch)]))
+
+    def roi_rectangle(self) -> Rectangle | None:
+        """The wall's region of interest as a rectangle facing -x (None without a wall)."""
+        wall = self.world_model.wall
+        if wall is None:
+            return None
+        pose = _FRONT_FACE.copy()
+        pose[:3, 3] = (wall.x_m, 0.0, (wall.roi.z_min_m + wall.roi.z_max_m) / 2)
+        return Rectangle(pose, _ROI_WIDTH_M, wall.roi.z_max_m - wall.roi.z_min_m)
+
+    def _depth_frame_points(self, t: float) -> tuple[dict[str, float], ...]:
+        """``depth.points``: the depth sensor's frame due at ``t`` (5 Hz), or the last one;
+        at most 200 points, evenly thinned, in the mission frame."""
+        if self.depth_sensor is None:
+            return ()
+        frame = math.floor(t * _DEPTH_RATE_HZ + 1e-9)
+        if frame == self._depth_frame:
+            return self._depth_points
+        self._depth_frame = frame
+        roi = self.roi_rectangle()
+        assert roi is not None
+        pose = self.depth_pose()
+        points_c = self.depth_sensor.measure(t, roi, pose)
+        if len(points_c) > _DEPTH_MAX_POINTS:
+            stride = math.ceil(len(points_c) / _DEPTH_MAX_POINTS)
+            points_c = points_c[::stride]
+        points_w = points_c @ pose[:3, :3].T + pose[:3, 3]
+        self._depth_points = tuple({"x": float(p[0]), "y": float(p[1]), "z": float(p[2])}
+                                   for p in points_w)
+        return self._depth_points
 
     def _values(self, t: float, kt: float, estimate: npt.NDArray[np.float64]
                 ) -> dict[str, Any]:
         values: dict[str, Any] = dict(self.vehicle.signals())
         assert set(values) == set(SIGNAL_NAMES)
+        if self._any_active("imu_nan"):
+            values.update({"pose.roll": math.nan, "pose.pitch": math.nan,
+                           "pose.yaw": math.nan})
         mass = self.vehicle.config.mass_kg
         fx, fy, fz = (float(c) * mass for c in estimate)
         x, _, z = self.vehicle.position_m
@@ -489,7 +798,7 @@ class SimAdapter(Adapter):
             "gripper.engaged": self.gripper.switch_pressed,
             "camera.markers_visible": len(detections),
             "camera.detections": detections,
-            "depth.points": (),
+            "depth.points": self._depth_frame_points(t),
             "estimator.thrust_gain": kt,
             "estimator.contact_force.x": fx,
             "estimator.contact_force.y": fy,
@@ -531,7 +840,16 @@ class SimAdapter(Adapter):
         elif key == "arm_power":
             if not isinstance(value, bool):
                 return f"arm_power must be true or false, got {value!r}"
-            self.arm.set_power(value)
+            self._arm_power_wanted = value
+            if not self._any_active("arm_power_off"):
+                self.arm.set_power(value)
+        elif key == "motors":
+            if value == "arm":
+                self.vehicle.arm()
+            elif value == "disarm":
+                self.vehicle.disarm()
+            else:
+                return f"motors must be \"arm\" or \"disarm\", got {value!r}"
         elif key == "gripper":
             if value != "release":
                 return f"gripper must be \"release\", got {value!r}"

@@ -30,6 +30,7 @@ def register(app: typer.Typer) -> None:
         """Run scenario tests: a mission, injected events and signals, expectations."""
         import json
 
+        from missionlang.adapters.base import AdapterError
         from missionlang.diagnostics import render_text
         from missionlang.scenario import junit_xml, load_scenario, result_json, run_scenario
 
@@ -42,7 +43,12 @@ def register(app: typer.Typer) -> None:
                 bad += 1
                 typer.echo(render_text(problems), err=True)
                 continue
-            results.append(run_scenario(scenario))
+            try:
+                results.append(run_scenario(scenario))
+            except AdapterError as exc:  # e.g. a fault the scenario's adapter cannot inject
+                bad += 1
+                hint = f"\n    hint: {exc.hint}" if exc.hint else ""
+                typer.echo(f"{scenario.file}: error: {exc.message}{hint}", err=True)
         failed = sum(not r.passed for r in results)
         if fmt is Format.json:
             report = json.dumps([result_json(r) for r in results], indent=2)

@@ -67,6 +67,7 @@ class Pose:
     x_m: float
     z_m: float
     pitch_rad: float
+    pad_marker_id: int | None = None
 
 
 @dataclass(frozen=True)
@@ -375,7 +376,8 @@ def _build(r: _Reader, file: str, seed: int) -> World:
                                           high=MAX_GRIPPER_TOLERANCE_M)),
     )
     start = Pose(r.num(("start", "x"), LENGTH), r.num(("start", "z"), LENGTH, low=0),
-                 r.num(("start", "pitch"), ANGLE, default=0.0))
+                 r.num(("start", "pitch"), ANGLE, default=0.0),
+                 data["start"].get("pad_marker_id"))
     table = None
     table_range: tuple[Dist, Dist] | None = None
     if "table" in data:
@@ -385,6 +387,8 @@ def _build(r: _Reader, file: str, seed: int) -> World:
         table = Table(tx.sample(r.rng), r.num(("table", "height"), LENGTH, low=0,
                                                low_open=True), tlen.sample(r.rng))
     markers: dict[int, JsonPath] = {}
+    if start.pad_marker_id is not None:
+        _claim(r, markers, start.pad_marker_id, ("start", "pad_marker_id"))
     shelf = None
     if "shelf" in data:
         slots = []

@@ -1,0 +1,58 @@
+# yaml-language-server: $schema=../../schemas/world.schema.json
+# A test fixture: the pick-and-place set-up of missions/worlds/table_shelf.yaml, but starting
+# in the air (hovering 1.5 m up), in still air and without random faults, so the sim's unit
+# tests see the physics alone.
+world: 1
+name: airborne_calm
+description: Packages on a table, each with a marker and a mating plate, and a shelf with marked destination slots.
+
+vehicle:
+  mass: 3.2 kg                 # modified DJI Matrice with camera, NUC and arm
+  inertia: 0.09 kg*m^2         # about the pitch axis
+  arm:
+    link_lengths: [30 cm, 25 cm]
+    link_masses: [45 g, 35 g]
+    mount: {x: 0 cm, z: -10 cm}
+  gripper:
+    tolerance: 2 cm            # configurable up to the paper's 3 cm
+
+start: {x: 0 m, z: 1.5 m, pitch: 0 deg}
+
+table:
+  x: 1.2 m
+  height: 75 cm
+  length: 1.2 m
+
+packages:
+  - name: red
+    marker_id: 11
+    mass: {uniform: [120 g, 170 g]}
+    x: {uniform: [0.8 m, 0.9 m]}
+    length: 12 cm
+    height: 8 cm
+    destination: 21
+    mating_plate: {width: 6 cm}
+  - name: green
+    marker_id: 12
+    mass: 150 g
+    x: {normal: {mean: 1.15 m, std: 2 cm, min: 1.05 m, max: 1.25 m}}
+    length: 10 cm
+    height: 8 cm
+    destination: 22
+    mating_plate: {width: 6 cm}
+  - name: blue
+    marker_id: 13
+    mass: {choice: [120 g, 145 g, 170 g]}
+    x: 1.5 m
+    length: 10 cm
+    height: 6 cm
+    destination: 23
+    mating_plate: {width: 5 cm}
+
+shelf:
+  slots:
+    - {marker_id: 21, x: 3.0 m, z: 1.0 m, width: 20 cm}    # top board
+    - {marker_id: 22, x: 3.3 m, z: 1.0 m, width: 20 cm}
+    - {marker_id: 23, x: 3.0 m, z: 0.5 m, width: 20 cm}    # bottom board
+
+wind: {x: 0 m/s, z: 0 m/s, gust_std: 0 m/s}
