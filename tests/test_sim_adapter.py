@@ -8,17 +8,25 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from missionlang.adapters import DEFAULT_ADAPTER, adapters
 from missionlang.adapters.base import INTERPRETER_SIGNALS, AdapterError, CommandRejected
 from missionlang.adapters.kinematic import KinematicAdapter
-from missionlang.adapters.sim import ARM_START_RAD, COMMANDS, SimAdapter
+from missionlang.adapters.sim import (
+    ARM_FOLDED_RAD,
+    ARM_START_RAD,
+    COMMANDS,
+    LANDED_HEIGHT_M,
+    SimAdapter,
+)
 from missionlang.cli.app import app
 from missionlang.compiler import compile_file
 from missionlang.runner import run_mission
 from missionlang.signals import STANDARD_SIGNALS
+from missionlang.sim.depth import fit_plane
 from missionlang.sim.vehicle import VehicleConfig
 
 REPO = Path(__file__).resolve().parents[1]
@@ -346,3 +354,78 @@ def test_same_seed_gives_identical_observations_with_the_arm() -> None:
     second = _fly(SimAdapter(seed=7, world=CALM), 4.0, plan)
     assert first == second
     assert len({(o["arm.joint1"], o["arm.joint2"]) for o in first}) > 100  # the arm moved
+
+
+# ---------------------------------------------------------------------- landed start
+def test_default_world_starts_landed_on_its_gear_with_the_arm_folded() -> None:
+    a = SimAdapter(seed=1)
+    assert a.landed_at_start
+    obs = _fly_raw(a, 2.0)
+    last = obs[-1]
+    assert last["autopilot.armed"] is False and last["autopilot.sdk_mode"] is True
+    assert last["pose.z"] == pytest.approx(LANDED_HEIGHT_M, abs=2e-3)  # resting, not sinking
+    assert last["speed"] < 1e-3
+    assert (last["arm.joint1"], last["arm.joint2"]) == pytest.approx(ARM_FOLDED_RAD, abs=0.01)
+    # The home pad's marker is what the nose camera sees from the ground.
+    assert [d["id"] for d in last["camera.detections"]] == [30]
+    # Every part of the folded arm is above the ground.
+    for link in (a.arm.link1, a.arm.link2):
+        for shape in link.shapes:
+            assert shape.cache_bb().bottom > 0.05
+
+
+def test_motors_arm_and_thrust_lift_off_from_the_ground() -> None:
+    a = SimAdapter(seed=1)
+    a.observe(0.0)
+    a.command(0.0, {"motors": "arm", "rpyt": {"roll_rad": 0.0, "pitch_rad": 0.0,
+                                              "yaw_rate_rad_s": 0.0, "thrust_normalised": 65.0}})
+    obs = a.observe(1.0)
+    assert obs["autopilot.armed"] is True and obs["pose.z"] > LANDED_HEIGHT_M + 0.1
+    a.command(1.0, {"motors": "disarm"})
+    for k in range(1, 101):
+        obs = a.observe(1.0 + k / 50)
+    assert obs["autopilot.armed"] is False
+    assert obs["pose.z"] == pytest.approx(LANDED_HEIGHT_M, abs=0.02)  # fell back onto its gear
+    with pytest.raises(CommandRejected, match='motors must be "arm" or "disarm"'):
+        a.command(3.0, {"motors": "on"})
+
+
+def _fly_raw(a: SimAdapter, until_s: float) -> list[dict[str, Any]]:
+    return [dict(a.observe(k / RATE_HZ)) for k in range(round(until_s * RATE_HZ) + 1)]
+
+
+# ---------------------------------------------------------------------- sensors
+def test_depth_points_lie_on_the_wall_region_of_interest() -> None:
+    a = SimAdapter(seed=1, world=REPO / "missions" / "worlds" / "wall_sensor.yaml")
+    wall = a.world_model.wall
+    assert wall is not None
+    points = a.observe(0.0)["depth.points"]
+    assert len(points) > 30
+    xyz = np.array([[p["x"], p["y"], p["z"]] for p in points])
+    normal, offset, rms = fit_plane(xyz)
+    assert abs(abs(normal[0]) - 1.0) < 0.01  # the wall's plane, x = const
+    z_mid = (wall.roi.z_min_m + wall.roi.z_max_m) / 2
+    x_mid = (offset - normal[2] * z_mid) / normal[0]  # the fitted plane at the region's middle
+    assert abs(x_mid - wall.x_m) < 0.005 and rms < 0.01
+    assert xyz[:, 2].min() >= wall.roi.z_min_m - 0.01
+    assert xyz[:, 2].max() <= wall.roi.z_max_m + 0.01
+    # No wall, no points.
+    assert SimAdapter(world=CALM).observe(0.0)["depth.points"] == ()
+
+
+def test_rendered_camera_mode_agrees_with_the_analytic_one() -> None:
+    analytic = SimAdapter(seed=1, world=CALM).observe(0.0)["camera.detections"]
+    rendered = SimAdapter(seed=1, world=CALM, camera_mode="rendered").observe(0.0)[
+        "camera.detections"]
+    common = {d["id"] for d in analytic} & {d["id"] for d in rendered}
+    assert {11, 12} <= common
+    by_id = {d["id"]: d for d in rendered}
+    for d in analytic:
+        if d["id"] in common and d["distance"] < 1.5:  # the packages below, not the shelf
+            r = by_id[d["id"]]
+            # 1.5 cm: these 5 cm markers lie flat 0.9-1.1 m away, seen 60 degrees off their
+            # normal, where solvePnP's depth is at its weakest (tests/test_camera.py holds
+            # the two modes within 1 cm on a square-on static scene).
+            assert math.dist((d["x"], d["y"], d["z"]), (r["x"], r["y"], r["z"])) < 0.015
+    with pytest.raises(AdapterError, match="unknown camera mode 'fisheye'"):
+        SimAdapter(camera_mode="fisheye")
