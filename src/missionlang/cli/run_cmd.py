@@ -4,8 +4,10 @@ A thin shell over :func:`missionlang.runner.run_mission`: parses the options, pr
 mission's problems exactly as ``missionlang validate`` does, picks the adapter, shows a status
 line and the end report, writes ``--summary-json``, and exits 0 when the mission ends in a
 ``final: success`` state, 1 when it fails or times out (or the input is bad), 2 on a usage
-error and 130 on Ctrl-C. The compiler, adapters and runner are imported inside the command,
-so other commands do not pay for them; no run logic lives here.
+error and 130 on Ctrl-C. ``--video`` and ``--plot`` hand the runner the recorders of
+:mod:`missionlang.viz` as its ``on_tick`` callback; their files are checked before the run and
+written after it. The compiler, adapters, runner and viz (cv2, matplotlib) are imported inside
+the command, so other commands do not pay for them; no run logic lives here.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, TextIO
 
@@ -46,6 +49,48 @@ def _quantity(text: str, what: str, option: str, unit: str, *, positive: bool) -
 
 def _warn(message: str) -> None:
     typer.echo(f"missionlang run: warning: {message}", err=True)
+
+
+def _fail(message: str) -> int:
+    """Print one error line and give the exit code of bad input."""
+    typer.echo(f"missionlang run: {message}", err=True)
+    return 1
+
+
+def _unwritable(option: str, path: Path, suffixes: tuple[str, ...]) -> str | None:
+    """Why ``path`` cannot take ``option``'s output (wrong suffix, missing folder, no write
+    permission), or None. Probes by opening the file for appending, so nothing of an
+    existing file is lost and a new one is removed again."""
+    if path.suffix.lower() not in suffixes:
+        shown = f"'{path.suffix}'" if path.suffix else "no suffix"
+        return (f"{option}: cannot write a file with {shown}; name it "
+                + " or ".join(suffixes))
+    if path.is_dir():
+        return f"{option}: {path} is a folder; give a file name"
+    if not path.parent.is_dir():
+        return f"{option}: no such folder: {path.parent}"
+    existed = path.exists()
+    try:
+        with path.open("ab"):
+            pass
+    except OSError as exc:
+        return f"{option}: cannot write {path}: {exc.strerror}"
+    if not existed:
+        path.unlink()
+    return None
+
+
+def _fan_out(callbacks: list[Callable[[float, str, Mapping[str, Any]], None]]
+             ) -> Callable[[float, str, Mapping[str, Any]], None] | None:
+    """One ``on_tick`` calling each recorder in turn (None without any)."""
+    if not callbacks:
+        return None
+
+    def on_tick(t: float, state: str, signals: Mapping[str, Any]) -> None:
+        for callback in callbacks:
+            callback(t, state, signals)
+
+    return on_tick
 
 
 class StatusLine:
@@ -151,11 +196,20 @@ def register(app: typer.Typer) -> None:
         quiet: Annotated[bool, typer.Option("--quiet", "-q",
                                             help="No status line and no end report.")
                          ] = False,
+        video: Annotated[Path | None, typer.Option(
+            "--video", metavar="FILE",
+            help="Record the sim's scene (.mp4 or .avi), 30 frames per second of mission "
+                 "time.")] = None,
+        plot: Annotated[Path | None, typer.Option(
+            "--plot", metavar="FILE",
+            help="Plot the path, state timeline, contact force and thrust gain (.png).")
+        ] = None,
     ) -> None:
         """Run a mission on an adapter (simulated time by default) and report how it ended."""
         try:
             code = _run(mission_path, adapter_name, world, seed, sets or [], events,
-                        interactive, realtime, until, log, summary_json, telemetry_rate, quiet)
+                        interactive, realtime, until, log, summary_json, telemetry_rate, quiet,
+                        video, plot)
         except KeyboardInterrupt:  # before or after the loop, which handles its own
             typer.echo("interrupted", err=True)
             code = EXIT_INTERRUPTED
@@ -165,7 +219,7 @@ def register(app: typer.Typer) -> None:
 def _run(mission_path: Path, adapter_name: str | None, world: Path | None, seed: int,
          sets: list[str], events: Path | None, interactive: bool, realtime: bool,
          until: str | None, log: Path | None, summary_json: Path | None, telemetry_rate: str,
-         quiet: bool) -> int:
+         quiet: bool, video: Path | None, plot: Path | None) -> int:
     from missionlang.adapters import AdapterError, adapters, choose_adapter
     from missionlang.compiler import compile_file
     from missionlang.diagnostics import Severity, render_text
@@ -184,6 +238,16 @@ def _run(mission_path: Path, adapter_name: str | None, world: Path | None, seed:
     for option, path in (("--log", log), ("--summary-json", summary_json)):
         if path is not None and not path.parent.is_dir():
             raise typer.BadParameter(f"no such folder: {path.parent}", param_hint=option)
+    if video is not None:
+        from missionlang.viz.video import CODECS
+
+        problem = _unwritable("--video", video, tuple(CODECS))
+        if problem:
+            return _fail(problem)
+    if plot is not None:
+        problem = _unwritable("--plot", plot, (".png",))
+        if problem:
+            return _fail(problem)
     overrides = parse_sets(sets)
 
     result = compile_file(mission_path, overrides=overrides)
@@ -219,6 +283,12 @@ def _run(mission_path: Path, adapter_name: str | None, world: Path | None, seed:
         if exc.hint:
             typer.echo(f"    hint: {exc.hint}", err=True)
         return 1
+    if video is not None:
+        from missionlang.viz.scene import capturable
+
+        if not capturable(adapter_cls):
+            return _fail(f"--video draws the sim adapter's scene, and adapter '{name}' has "
+                         "none; run with --adapter sim (--plot works on any adapter)")
     # The mission's own world file is meant for the adapter the mission names; --world goes
     # to whichever adapter runs.
     if world is None and mission.world is not None and name == mission.adapter:
@@ -239,6 +309,23 @@ def _run(mission_path: Path, adapter_name: str | None, world: Path | None, seed:
         _warn("the replay adapter already delivers the events recorded in the log; the "
               "events script adds to them")
 
+    recorders: list[Callable[[float, str, Mapping[str, Any]], None]] = []
+    recorder = plotter = None
+    if video is not None:
+        from missionlang.viz.video import VideoRecorder
+
+        try:
+            recorder = VideoRecorder(video, adapter)
+        except OSError as exc:
+            adapter.close()
+            return _fail(f"--video: {exc}")
+        recorders.append(recorder)
+    if plot is not None:
+        from missionlang.viz.plot import PlotRecorder
+
+        plotter = PlotRecorder()
+        recorders.append(plotter)
+
     source = None
     if interactive:
         source = InteractiveEvents(sys.stdin, declared=declared, warn=_warn).start()
@@ -253,7 +340,7 @@ def _run(mission_path: Path, adapter_name: str | None, world: Path | None, seed:
         summary = run_mission(mission, adapter, seed=seed, until_s=until_s,
                               events_script=script, log_path=log, realtime=realtime,
                               telemetry_hz=telemetry_hz, interactive_source=source,
-                              status=status)
+                              status=status, on_tick=_fan_out(recorders))
     except OSError as exc:  # the log could not be created
         typer.echo(f"missionlang run: cannot write {exc.filename or log}: {exc.strerror}",
                    err=True)
@@ -261,9 +348,25 @@ def _run(mission_path: Path, adapter_name: str | None, world: Path | None, seed:
     finally:
         if status is not None:
             status.clear()
+        if recorder is not None:
+            recorder.close()
+    code = summary.exit_code
+    written: list[str] = []
+    if recorder is not None:
+        written.append(f"video: {video} ({recorder.frames} frame"
+                       f"{'s' * (recorder.frames != 1)}, {recorder.duration_s:.1f} s)")
+    if plotter is not None and plot is not None:
+        try:
+            plotter.write(plot, title=f"{mission.name} on {name}: {summary.outcome.value}")
+            written.append(f"plot: {plot}")
+        except OSError as exc:
+            _fail(f"--plot: cannot write {plot}: {exc.strerror or exc}")
+            code = code or 1
     if summary_json is not None:
         data: dict[str, Any] = summary.to_json()
         summary_json.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     if not quiet:
         typer.echo(report(summary, log))
-    return summary.exit_code
+        for line in written:
+            typer.echo(line)
+    return code
