@@ -676,6 +676,90 @@ def test_s20_guards_read_observations_published_signals_and_time(
     assert run.leaf == "c" and run.k == 7
 
 
+# ---------------------------------------------------------------------------------- S21, S22
+def test_s21_variables_are_signals_set_and_cleared_by_actions(
+        registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    variables: {carrying: false, lift: 20 cm, count: 0}
+    initial: a
+    states:
+      a:
+        transitions:
+          - when: not var.carrying and var.lift < 0.3 m and var.count == 0
+            event: go
+            to: b
+            do: [{set: {carrying: true, lift: 50 cm}}]
+      b:
+        transitions:
+          - when: var.carrying and var.lift > 40 cm
+            to: c
+      c:
+        enter: [{set: {count: 2}}]
+        transitions:
+          - event: other
+            to: a
+            do: [{clear: [carrying, lift]}]
+    """, registry)
+    assert run.mission.variables["lift"].value == pytest.approx(0.2)
+    assert run.mission.variables["lift"].unit == "m"
+    run.tick("go")
+    assert run.leaf == "c"  # b's guard read the new values in the same tick
+    run.tick("other")
+    assert run.leaf == "a"
+    run.tick("go")
+    assert run.leaf == "a"  # count stays 2: clear named only the other two
+
+
+def test_s22_action_commands_go_out_once_behind_the_behaviors(
+        registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    initial: a
+    states:
+      a:
+        transitions:
+          - event: go
+            to: b
+            do: [release, {estimator: {thrust_gain: freeze, contact_force: reset}}]
+      b:
+        transitions:
+          - event: other
+            to: done
+            do: [release]
+      done: {final: success}
+    """, registry)
+    result = run.tick("go")
+    assert dict(result.commands) == {"gripper": "release",
+                                     "estimator": {"thrust_gain": "freeze",
+                                                   "contact_force": "reset"}}
+    assert dict(run.tick().commands) == {}  # once
+    result = run.tick("other")
+    assert result.finished is not None and dict(result.commands) == {"gripper": "release"}
+
+
+def test_variable_and_action_mistakes_are_diagnosed(registry: Registry[type[Behavior]]) -> None:
+    def codes(body: str) -> list[tuple[str, str]]:
+        result = compile_text("missionlang: 1\nname: t\n" + textwrap.dedent(body),
+                              name="t.yaml", registry=registry)
+        return [(d.code, d.message) for d in result.diagnostics]
+    base = """
+    variables: {carrying: false, lift: 20 cm}
+    initial: a
+    states:
+      a:
+        enter: [ACTION]
+    """
+    assert codes(base.replace("ACTION", "{set: {carying: true}}")) == [
+        ("ML317", "no variable 'carying'")]
+    assert codes(base.replace("ACTION", "{set: {carrying: 1}}")) == [
+        ("ML317", "variable 'carrying' is true or false, got the number 1")]
+    assert codes(base.replace("ACTION", "{set: {lift: 3 s}}"))[0][0] == "ML306"
+    assert codes(base.replace("ACTION", "{clear: [lift, nope]}")) == [
+        ("ML317", "no variable 'nope'")]
+    assert codes(base.replace("ACTION", "{estimator: {thrust_gain: melt}}"))[0][0] == "ML315"
+    assert codes(base.replace("20 cm", "20 parsecs").replace("ACTION", "release"))[0][0] \
+        == "ML306"
+
+
 def test_plugin_actions_run_and_their_faults_are_reported(
         registry: Registry[type[Behavior]]) -> None:
     from missionlang.actions import ActionSpec, actions

@@ -27,13 +27,14 @@ from missionlang.guards import GuardError, check_guard, parse_guard
 from missionlang.loader import SourceMap, load_file, load_text
 from missionlang.registry import PluginLoadError, Registry, UnknownPlugin, behaviors
 from missionlang.schema import ValueChecker, validate_data
-from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue
+from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue, SignalSpec, SignalType
 from missionlang.units import DIMENSIONLESS, Dim, Quantity, UnitError, describe, parse_quantity
 from missionlang.units import parse_unit as _parse_unit
 
 # The compiler's vocabulary; tests tie these to the schema so the two cannot drift apart.
 MISSION_KEYS = frozenset({"missionlang", "name", "description", "rate", "adapter", "world",
-                          "params", "events", "initial", "safe_state", "interrupts", "states"})
+                          "params", "events", "variables", "initial", "safe_state", "interrupts",
+                          "states"})
 STATE_KEYS = frozenset({"description", "behavior", "with", "use", "enter", "exit",
                         "transitions", "final", "states", "initial"})
 TRANSITION_KEYS = frozenset({"event", "outcome", "when", "after", "to", "do", "recovery",
@@ -232,6 +233,8 @@ class _Compiler:
         self.files: list[str] = [root.display]
         self.behavior_classes: dict[str, type[Behavior]] = {}
         self.signals_used: set[str] = set()
+        self.variables: dict[str, ir.Variable] = {}
+        self.variable_dims: dict[str, Dim | None] = {}  # None: a bool
 
     # ------------------------------------------------------------------ driver
     def run(self, overrides: Mapping[str, str]) -> ir.Mission | None:
@@ -240,9 +243,15 @@ class _Compiler:
         root.params = self.params(root, data.get("params") or {}, ("params",))
         self.apply_overrides(root, overrides)
         self.collect_events(root)
+        self.collect_variables(root)
         self.build_states(root, data["states"], ("states",), parent=None, stack=(root.path,))
-        # Behaviors publish signals of their own: guards may read them.
+        # Behaviors publish signals of their own: guards may read them; so are the variables.
         catalogue = self.base_signals
+        if self.variables:
+            catalogue = catalogue.merge(SignalCatalogue(
+                SignalSpec(f"var.{v.name}", SignalType.BOOL if isinstance(v.value, bool)
+                           else SignalType.FLOAT, v.unit, "mission variable", "mission")
+                for v in self.variables.values()))
         for name in sorted({n.data["behavior"] for n in self.nodes.values()
                             if isinstance(n.data.get("behavior"), str)}):
             cls = self.behavior_class(name, None)
@@ -288,6 +297,7 @@ class _Compiler:
             top_level=tuple(n.qname for n in self.nodes.values() if n.parent is None),
             signals_used=frozenset(self.signals_used),
             files=tuple(self.files),
+            variables=ir.frozen_map(self.variables),
         )
 
     # ------------------------------------------------------------------ params
@@ -615,6 +625,48 @@ class _Compiler:
         for name, text in (unit.data.get("events") or {}).items():
             self.events.setdefault(name, text if isinstance(text, str) else "")
 
+    def collect_variables(self, unit: _Unit) -> None:
+        """The file's ``variables:`` (each a number, a quantity or true/false); a name that
+        several files declare must have the same initial value in each (ML317)."""
+        if unit.is_broken(("variables",)):
+            return
+        for name, raw in (unit.data.get("variables") or {}).items():
+            path: JsonPath = ("variables", name)
+            dim: Dim | None
+            ref = _REF.match(raw) if isinstance(raw, str) else None
+            if ref is not None:
+                param = self.lookup_param(unit, ref.group(1), path)
+                if param is None:
+                    continue
+                raw = param.value if param.dim is None or isinstance(param.value, bool) \
+                    or param.flexible else Quantity(float(param.value), param.dim)
+            if isinstance(raw, bool):
+                value: float | bool = raw
+                dim = None
+            else:
+                try:
+                    q = parse_quantity(raw)
+                except UnitError as exc:
+                    if isinstance(raw, str):
+                        self.unit_problem(unit, path, raw, exc)
+                    else:
+                        self.problems.add(unit, path, "ML317", f"variable '{name}': "
+                                          f"{exc.message}")
+                    continue
+                value, dim = q.value, q.dim
+            var = ir.Variable(name, value, "" if dim is None or dim == DIMENSIONLESS
+                              else str(dim), self.origin(unit, path))
+            old = self.variables.get(name)
+            if old is not None and (old.value != var.value or old.unit != var.unit
+                                    or isinstance(old.value, bool) != isinstance(value, bool)):
+                self.problems.add(unit, path, "ML317", f"variable '{name}' is declared again "
+                                  f"with another initial value (first in {old.origin.file}:"
+                                  f"{old.origin.line})", hint="declare it once, or give both "
+                                  "the same initial value")
+                continue
+            self.variables[name] = var
+            self.variable_dims[name] = dim
+
     def build_states(self, unit: _Unit, states: Mapping[str, Any], path: JsonPath,
                      parent: str | None, stack: tuple[Path, ...]) -> list[str]:
         names = []
@@ -681,6 +733,7 @@ class _Compiler:
         if shown not in self.files:
             self.files.append(shown)
         self.collect_events(sub)
+        self.collect_variables(sub)
         node.used_file = shown
         node.children = self.build_states(sub, sub.data["states"], ("states",), node.qname,
                                           (*stack, target))
@@ -1072,7 +1125,41 @@ class _Compiler:
             return False
         if spec.refers_to == "event":
             return self.check_event(unit, arg, (*path, spec.name))
+        if spec.refers_to == "variable":
+            return self.check_variables(unit, spec.name, arg, (*path, spec.name))
         return True
+
+    def check_variables(self, unit: _Unit, action: str, arg: Any, path: JsonPath) -> bool:
+        """``set``: each name declared and each value of its variable's type and unit
+        (converted to SI in place); ``clear``: each name declared."""
+        names = [arg] if isinstance(arg, str) else list(arg)
+        ok = True
+        for i, name in enumerate(names):
+            key_path = (*path, name) if action == "set" else \
+                (path if isinstance(arg, str) else (*path, i))
+            if name not in self.variables:
+                self.problems.add(unit, key_path, "ML317", f"no variable '{name}'",
+                                  key=action == "set",
+                                  hint=suggestion_hint(name, self.variables, "variables")
+                                  if self.variables else "declare it under 'variables:' at "
+                                  "the top of the mission")
+                ok = False
+                continue
+            if action != "set":
+                continue
+            raw, dim = arg[name], self.variable_dims[name]
+            if dim is None:
+                if not isinstance(raw, bool):
+                    self.problems.add(unit, key_path, "ML317", f"variable '{name}' is true or "
+                                      f"false, got {_type_words(raw)}")
+                    ok = False
+                continue
+            value = self.quantity(unit, raw, dim, key_path)
+            if value is None:
+                ok = False
+            else:
+                arg[name] = value
+        return ok
 
 
 class _MissingType:

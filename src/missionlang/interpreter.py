@@ -146,7 +146,13 @@ class Interpreter:
         self._states = mission.states
         self._table: dict[str, Any] = {}
         self._env = _Env(self._table)
-        self._published: dict[str, Any] = {}
+        # Behaviors' published signals and the mission variables (var.NAME), merged into
+        # the signal table every tick.
+        self._published: dict[str, Any] = {f"var.{v.name}": v.value
+                                           for v in mission.variables.values()}
+        # The adapter commands of this tick's actions (release, estimator, plugins').
+        self._action_commands: dict[str, Any] = {}
+        self._command_actions = _command_actions(mission)
         self._leaf = ""
         self._active: tuple[str, ...] = ()
         self._entered: dict[str, float] = {}
@@ -215,7 +221,7 @@ class Interpreter:
         self._begin(t, signals or {}, events)
         self._enter_path(None, self.mission.initial, t)
         self._chain(t)
-        return self._end_tick(t, _EMPTY)
+        return self._end_tick(t, self._take_action_commands(_EMPTY))
 
     def tick(self, t: float, signals: Mapping[str, Any], events: Sequence[str] = ()
              ) -> TickResult:
@@ -245,7 +251,15 @@ class Interpreter:
             return self._result(t, _EMPTY, unhandled=tuple(events))
         self._chain(t)
         commands = self._step_behavior(t) if self._finished is None else _EMPTY
-        return self._end_tick(t, commands)
+        return self._end_tick(t, self._take_action_commands(commands))
+
+    def _take_action_commands(self, commands: Mapping[str, Any]) -> Mapping[str, Any]:
+        """The tick's commands: its actions' (once), then the behavior's over them."""
+        if not self._action_commands:
+            return commands
+        merged = {**self._action_commands, **commands}
+        self._action_commands.clear()
+        return merged
 
     def _end_tick(self, t: float, commands: Mapping[str, Any]) -> TickResult:
         if self._pending:
@@ -659,12 +673,29 @@ class Interpreter:
     # ------------------------------------------------------------------ actions and records
     def _run_actions(self, actions: tuple[ir.Action, ...], t: float, state: str) -> None:
         for action in actions:
-            if action.name == "log":
+            name = action.name
+            if name == "log":
                 self._logs.append((state, str(action.args)))
-            elif action.name == "emit":
+            elif name == "emit":
                 self._emitted.append(str(action.args))
+            elif name == "set":
+                for var, value in action.args.items():
+                    self._set_variable(var, value)
+            elif name == "clear":
+                for var in ((action.args,) if isinstance(action.args, str) else action.args):
+                    self._set_variable(var, self.mission.variables[var].value)
+            elif name in self._command_actions:
+                self._action_commands.update(self._command_actions[name](action.args))
             else:
                 self._run_plugin_action(action, t, state)
+
+    def _set_variable(self, name: str, value: Any) -> None:
+        """S21: the new value is in this tick's table at once (a mission with variables always
+        reads its own table, see _begin) and in every later one."""
+        key = f"var.{name}"
+        self._published[key] = value
+        if self._env.signals is self._table:
+            self._table[key] = value
 
     def _run_plugin_action(self, action: ir.Action, t: float, state: str) -> None:
         from missionlang.actions import actions
@@ -759,3 +790,19 @@ def _check_value(value: object, depth: int = 0) -> str | None:
 
 
 __all__ = ["Fault", "Interpreter", "TickResult", "TransitionRecord", "MAX_CHAIN"]
+
+
+def _command_actions(mission: ir.Mission) -> dict[str, Callable[[Any], Mapping[str, Any]]]:
+    """The command functions of the actions the mission uses that send adapter commands
+    (looked up once, so a tick does not go to the registry)."""
+    from missionlang.actions import actions
+
+    names = {a.name for s in mission.states.values()
+             for a in (*s.enter, *s.exit, *(x for tr in s.transitions for x in tr.actions))}
+    names |= {a.name for i in mission.interrupts for a in i.actions}
+    out: dict[str, Callable[[Any], Mapping[str, Any]]] = {}
+    for name in names - {"log", "emit", "set", "clear"}:
+        spec = actions().get(name)
+        if spec.commands is not None:
+            out[name] = spec.commands
+    return out

@@ -149,6 +149,17 @@ class Param:
 
 
 @dataclass(frozen=True)
+class Variable:
+    """A mission variable: read as the signal ``var.<name>``, written by the ``set`` and
+    ``clear`` actions. ``value`` is the initial value (SI float, or bool)."""
+
+    name: str
+    value: float | bool
+    unit: str  # SI unit of a number ("" when dimensionless or a bool)
+    origin: Origin = Origin("", 0, 0)
+
+
+@dataclass(frozen=True)
 class Mission:
     name: str
     file: str
@@ -165,6 +176,7 @@ class Mission:
     top_level: tuple[str, ...]
     signals_used: frozenset[str]
     files: tuple[str, ...]  # the root file and every sub-mission it uses
+    variables: Mapping[str, Variable] = field(default_factory=dict)
 
     def state(self, name: str) -> State:
         return self.states[name]
