@@ -408,8 +408,9 @@ def test_sub_mission_cannot_set_root_only_keys(tmp_path: Path,
 def test_actions_are_checked(registry: Registry[type[Behavior]]) -> None:
     base = PICK.replace("enter: [{log: approaching}]", "enter: [A]")
     ok(base.replace("[A]", "[{emit: pick}]"), registry)
-    for action, code in (("[{emit: nothing}]", "ML304"), ("[beep]", "ML315"), ("[{release: now}]", "ML315"),
-                         ("[log]", "ML315"), ("[{log: [1]}]", "ML315")):
+    for action, code in (("[{emit: nothing}]", "ML304"), ("[beep]", "ML315"),
+                         ("[{release: now}]", "ML315"), ("[log]", "ML315"),
+                         ("[{log: [1]}]", "ML315")):
         assert problems(base.replace("[A]", action), registry)[0][0] == code, action
 
 
