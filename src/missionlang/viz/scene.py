@@ -98,6 +98,7 @@ class Scene:
     wall: WallShape | None
     packages: tuple[PackageShape, ...]
     vehicle: Box  # the body's collision box, turned by the body's angle
+    landing_gear: tuple[tuple[Point, Point], ...]  # each leg, top to foot
     arm: tuple[Point, Point, Point]  # shoulder, elbow, end effector
     gripper_pad_radius_m: float
     gripper_engaged: bool  # the momentary switch
@@ -147,6 +148,9 @@ def capture(adapter: SimAdapter) -> Scene:
     body = adapter.vehicle.body
     size = adapter.vehicle.config.size_m
     vehicle = Box((body.position.x, body.position.y), (size[0], size[1]), body.angle)
+    gear = tuple(((a.x, a.y), (b.x, b.y)) for a, b in (
+        (body.local_to_world(leg.a), body.local_to_world(leg.b))
+        for leg in getattr(adapter, "landing_gear", ())))
     arm = adapter.arm
     shoulder = arm.link1.local_to_world((-arm.l1_m / 2, 0.0))
     elbow = arm.link1.local_to_world((arm.l1_m / 2, 0.0))
@@ -160,6 +164,7 @@ def capture(adapter: SimAdapter) -> Scene:
         wall=wall,
         packages=packages,
         vehicle=vehicle,
+        landing_gear=gear,
         arm=((shoulder.x, shoulder.y), (elbow.x, elbow.y), adapter.gripper.tip_world_m()),
         gripper_pad_radius_m=adapter.gripper.config.pad_radius_m,
         gripper_engaged=adapter.gripper.switch_pressed,

@@ -211,6 +211,8 @@ def _draw_vehicle(image: Image, view: View, scene: Scene) -> None:
     _line(image, view, elbow, tip, _LINK, max(2, round(view.metres(0.015))))
     for joint in (shoulder, elbow):
         _disc(image, view, joint, 4, _INK)
+    for top, foot in scene.landing_gear:
+        _line(image, view, top, foot, _VEHICLE, max(2, round(view.metres(0.012))))
     body = scene.vehicle
     length = body.size_m[0]
     half = length / 2
