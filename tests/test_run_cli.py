@@ -4,6 +4,7 @@ interactive input, replay, and every kind of bad input answered without a traceb
 from __future__ import annotations
 
 import json
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -185,3 +186,37 @@ def test_log_and_report_paths(runner: CliRunner, in_repo: Path, tmp_path: Path) 
     assert f"  log           {log}" in result.stdout
     data = read_log(log)
     assert data.of_type("telemetry") == [] and data.end is not None
+
+
+def test_events_switch_an_autonomous_mission_to_driven(runner: CliRunner, tmp_path: Path
+                                                       ) -> None:
+    mission = tmp_path / "m.yaml"
+    mission.write_text(textwrap.dedent("""\
+        missionlang: 1
+        name: auto
+        params: {autonomous: true}
+        events: {go: proceed}
+        initial: a
+        states:
+          a:
+            transitions:
+              - when: $autonomous
+                to: done
+              - event: go
+                to: done
+          done: {final: success}
+        """), encoding="utf-8")
+    script = tmp_path / "events.yaml"
+    script.write_text("- {at: 0.5 s, event: go}\n", encoding="utf-8")
+    args = ["run", str(mission), "--adapter", "kinematic", "--summary-json"]
+    alone = runner.invoke(app, [*args, str(tmp_path / "a.json"), "-q"])
+    assert alone.exit_code == 0
+    assert json.loads((tmp_path / "a.json").read_text())["sim_time_s"] == 0.0
+    driven = runner.invoke(app, [*args, str(tmp_path / "b.json"), "--events", str(script)])
+    assert driven.exit_code == 0, driven.output
+    assert "its 'autonomous' param is false" in driven.stderr
+    assert json.loads((tmp_path / "b.json").read_text())["sim_time_s"] == pytest.approx(0.5)
+    forced = runner.invoke(app, [*args, str(tmp_path / "c.json"), "-q", "--events", str(script),
+                                 "--set", "autonomous=true"])
+    assert forced.exit_code == 0
+    assert json.loads((tmp_path / "c.json").read_text())["sim_time_s"] == 0.0

@@ -56,3 +56,7 @@ def main() -> None:
         print(f"missionlang: internal error: {type(exc).__name__}: {exc} "
               "(set MISSIONLANG_DEBUG=1 for the traceback; please report it)", file=sys.stderr)
         sys.exit(INTERNAL_ERROR)
+
+
+if __name__ == "__main__":  # python -m missionlang.cli.app (python -m missionlang is the same)
+    main()

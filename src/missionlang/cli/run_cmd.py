@@ -47,6 +47,11 @@ def _quantity(text: str, what: str, option: str, unit: str, *, positive: bool) -
     return value
 
 
+#: A mission's bool param of this name says whether it raises its own events (pick, place,
+#: ...); --events and --interactive set it to false unless --set gives it.
+AUTONOMOUS_PARAM = "autonomous"
+
+
 def _warn(message: str) -> None:
     typer.echo(f"missionlang run: warning: {message}", err=True)
 
@@ -251,6 +256,16 @@ def _run(mission_path: Path, adapter_name: str | None, world: Path | None, seed:
     overrides = parse_sets(sets)
 
     result = compile_file(mission_path, overrides=overrides)
+    if (events is not None or interactive) and AUTONOMOUS_PARAM not in overrides \
+            and result.mission is not None \
+            and isinstance(getattr(result.mission.params.get(AUTONOMOUS_PARAM), "value", None),
+                           bool):
+        # Events from outside drive the mission: it stops raising its own (docs/running.md).
+        overrides[AUTONOMOUS_PARAM] = "false"
+        result = compile_file(mission_path, overrides=overrides)
+        if not quiet:
+            typer.echo(f"note: --{'events' if events is not None else 'interactive'} drives "
+                       f"the mission, so its '{AUTONOMOUS_PARAM}' param is false", err=True)
     errors = [d for d in result.diagnostics if d.severity is Severity.ERROR]
     if not result.ok or result.mission is None:
         # Word for word what `missionlang validate MISSION` prints.
