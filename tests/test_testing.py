@@ -440,3 +440,15 @@ def test_a_passing_class_is_stepped_until_its_outcome() -> None:
     assert check_behavior(Counted) == []
     # duration 100 ms: steps at 0, 20, ..., 100 ms, then stop as preempted; twice.
     assert calls == (["step"] * 6 + ["stop:preempted"]) * 2
+
+
+def test_mapping_commands_are_one_level_of_finite_fields() -> None:
+    from missionlang.testing import _command_problem
+
+    assert _command_problem({"roll_rad": 0.0, "pitch_rad": 0.1, "mode": "x", "on": True}) \
+        is None
+    assert _command_problem({"roll_rad": float("nan")}) == \
+        "field 'roll_rad': NaN and infinity cannot be commanded"
+    assert _command_problem({"nested": {"a": 1}}) == \
+        "field 'nested': a mapping command holds numbers, bools and strings"
+    assert _command_problem({1: 2.0}) == "a mapping command has text keys, not int"

@@ -81,6 +81,13 @@ class Behavior(ABC):
     # True when the behavior can run forever without an outcome (it needs a timeout edge).
     can_block: ClassVar[bool] = True
 
+    @classmethod
+    def blocks(cls, params: Mapping[str, Any]) -> bool:
+        """Whether a state running it with these params (compiled, SI) can run forever: the
+        linter's question (rule L004). By default ``can_block``; a behavior that ends by
+        itself for some params (``hover`` with a ``duration``) says so here."""
+        return cls.can_block
+
     def start(self, ctx: BehaviorContext, params: Mapping[str, Any], t: float) -> None:
         """Called once when the state is entered, with params in SI units and the entry time."""
         return None

@@ -44,6 +44,7 @@ RETRY_KEYS = frozenset({"max", "then"})
 PARAM_LONG_KEYS = frozenset({"default", "unit", "min", "max", "description"})
 FINAL_KINDS = frozenset(k.value for k in ir.FinalKind)
 _REQUIRED_KEYS = ("missionlang", "name", "initial", "states")
+_GUARD_PARAM = re.compile(r"\$([A-Za-z_][A-Za-z0-9_]*)")
 ROOT_ONLY_KEYS = ("interrupts", "safe_state", "rate", "adapter", "world")
 
 DEFAULT_RATE_HZ = 50.0
@@ -234,6 +235,9 @@ class _Compiler:
         self.behavior_classes: dict[str, type[Behavior]] = {}
         self.signals_used: set[str] = set()
         self.variables: dict[str, ir.Variable] = {}
+        self.params_declared: dict[tuple[str, str], ir.Origin] = {}
+        self.params_used: set[tuple[str, str]] = set()
+        self.event_origins: dict[str, ir.Origin] = {}
         self.variable_dims: dict[str, Dim | None] = {}  # None: a bool
 
     # ------------------------------------------------------------------ driver
@@ -298,6 +302,9 @@ class _Compiler:
             signals_used=frozenset(self.signals_used),
             files=tuple(self.files),
             variables=ir.frozen_map(self.variables),
+            params_declared=tuple((f, n, o) for (f, n), o in self.params_declared.items()),
+            params_used=frozenset(self.params_used),
+            event_origins=ir.frozen_map(self.event_origins),
         )
 
     # ------------------------------------------------------------------ params
@@ -312,6 +319,7 @@ class _Compiler:
                 unit.failed_params.add(name)
                 continue
             origin = self.origin(unit, p)
+            self.params_declared.setdefault((unit.display, name), origin)
             long_form = isinstance(decl, dict) and "default" in decl and set(decl) <= \
                 PARAM_LONG_KEYS
             if long_form:
@@ -543,6 +551,7 @@ class _Compiler:
         return value
 
     def lookup_param(self, unit: _Unit, name: str, path: JsonPath) -> ParamValue | None:
+        self.params_used.add((unit.display, name))
         if name in unit.params:
             return unit.params[name]
         if name in unit.failed_params:
@@ -624,6 +633,7 @@ class _Compiler:
     def collect_events(self, unit: _Unit) -> None:
         for name, text in (unit.data.get("events") or {}).items():
             self.events.setdefault(name, text if isinstance(text, str) else "")
+            self.event_origins.setdefault(name, self.origin(unit, ("events", name)))
 
     def collect_variables(self, unit: _Unit) -> None:
         """The file's ``variables:`` (each a number, a quantity or true/false); a name that
@@ -1030,6 +1040,7 @@ class _Compiler:
     def guard(self, unit: _Unit, text: str, path: JsonPath, scope: str | None
               ) -> ir.Guard | None:
         params = {k: v.for_guard() for k, v in unit.params.items()}
+        self.params_used.update((unit.display, m) for m in _GUARD_PARAM.findall(text))
         column = self.text_column(unit, path, text)
         try:
             parsed = parse_guard(text)

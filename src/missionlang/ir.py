@@ -177,6 +177,11 @@ class Mission:
     signals_used: frozenset[str]
     files: tuple[str, ...]  # the root file and every sub-mission it uses
     variables: Mapping[str, Variable] = field(default_factory=dict)
+    # For the linter: every param declaration (file, name, where), the (file, name) pairs a
+    # $reference used, and where each event was declared.
+    params_declared: tuple[tuple[str, str, Origin], ...] = ()
+    params_used: frozenset[tuple[str, str]] = frozenset()
+    event_origins: Mapping[str, Origin] = field(default_factory=dict)
 
     def state(self, name: str) -> State:
         return self.states[name]

@@ -642,13 +642,25 @@ def _command_problem(value: object) -> str | None:
             if not math.isfinite(float(item)):
                 return "NaN and infinity cannot be commanded"
         return None
-    return (f"a command is a finite number, a bool, a string or a list of numbers, not "
-            f"{type(value).__name__}")
+    if isinstance(value, Mapping):  # one level of named fields, e.g. rpyt {roll_rad: ...}
+        for key, item in value.items():
+            if not isinstance(key, str):
+                return f"a mapping command has text keys, not {type(key).__name__}"
+            if isinstance(item, (Mapping, list, tuple)):
+                return f"field '{key}': a mapping command holds numbers, bools and strings"
+            problem = _command_problem(item)
+            if problem:
+                return f"field '{key}': {problem}"
+        return None
+    return (f"a command is a finite number, a bool, a string, a list of numbers or a mapping "
+            f"of them, not {type(value).__name__}")
 
 
 def _snapshot(commands: Mapping[str, Any]) -> dict[str, Any]:
-    # Copied, so a behavior that reuses and mutates one dict cannot rewrite earlier ticks.
-    return {k: list(v) if isinstance(v, (list, tuple)) else v for k, v in commands.items()}
+    # Copied, so a behavior that reuses and mutates one list or dict cannot rewrite earlier
+    # ticks.
+    return {k: list(v) if isinstance(v, (list, tuple)) else dict(v) if isinstance(v, Mapping)
+            else v for k, v in commands.items()}
 
 
 def _exc_text(exc: BaseException) -> str:

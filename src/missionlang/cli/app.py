@@ -7,7 +7,14 @@ from typing import Annotated
 import typer
 
 from missionlang import __version__
-from missionlang.cli import behaviors_cmd, run_cmd, schema_cmd, test_cmd, validate_cmd
+from missionlang.cli import (  # one module per command
+    behaviors_cmd,
+    lint_cmd,
+    run_cmd,
+    schema_cmd,
+    test_cmd,
+    validate_cmd,
+)
 
 app = typer.Typer(
     name="missionlang",
@@ -33,6 +40,7 @@ def _root(
 
 
 validate_cmd.register(app)
+lint_cmd.register(app)
 schema_cmd.register(app)
 run_cmd.register(app)
 behaviors_cmd.register(app)

@@ -1,0 +1,404 @@
+"""What the built-in flight behaviors share: flying a reference with the chosen controller.
+
+Owns :class:`ReferenceFlight` (one degree-9 reference or hold point flown with the paper's
+acceleration-based controller or its MPC, one ``rpyt`` command per tick), the reading of the
+vehicle state from the signal table (:func:`vehicle_state`), the common param schemas
+(``controller``, speeds, tolerances, the tracking-error bound) and the signals every flight
+behavior reads. Not a behavior itself (the leading underscore): ``takeoff``, ``land``,
+``hover``, ``goto`` and ``waypoints`` import it.
+
+The behaviors run the controller themselves and send the autopilot roll, pitch, yaw rate and
+normalised thrust, as the paper's architecture has it (section III); the platform's own
+position loop is not used. Two additions to the bare control layer make the loop hold
+position on a real (or simulated) vehicle:
+
+* integral action on the horizontal position error, as the original's deployed RPYT velocity
+  controller has (aa §7.2, ki_xy 0.5): a steady push (wind, an attitude bias the autopilot
+  holds) otherwise leaves a standing offset of a / Kp. It enters as a disturbance estimate:
+  subtracted from the acceleration controller's feed-forward, and the MPC's external
+  acceleration a_ext;
+* the MPC gets the Euler-angle rates it models from the change of roll and pitch between
+  ticks (the signal table has no gyro), and sends its command two model steps (40 ms) ahead
+  to cover the autopilot's command delay and attitude lag (aa §6.9 looks ahead for the same
+  reason); the acceleration controller likewise takes its feed-forward acceleration from
+  slightly ahead on the reference.
+
+The disturbance estimate takes seconds to build up, and every state of a mission runs a
+fresh flight, so each flight behavior publishes it (:func:`flight_publishes`, the shared prefix
+``flight.``) and the next one starts from the latest values in the signal table instead of
+from zero: the hand-over between states is then seamless, through the one channel a mission
+has, not through shared memory.
+
+Time comes only as ``t``; the flight keeps its own state, which :meth:`ReferenceFlight.begin`
+resets (to the published estimates), so a behavior instance can be reused. Imports the
+control layer and the signal specs; the numpy-based parts of it (references, the MPC) only
+when a flight starts, so that compiling a mission (``missionlang validate``) stays light.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from missionlang.behavior import quantity_param
+from missionlang.control.acceleration import (
+    AccelerationController,
+    RPYTCommand,
+    TrackingReference,
+    VehicleState,
+)
+from missionlang.control.config import AccelerationControllerConfig
+from missionlang.signals import SignalSpec, SignalType
+
+if TYPE_CHECKING:  # numpy, scipy and CasADi load when a flight starts, not when it compiles
+    from missionlang.control.mpc import MPCController
+    from missionlang.control.trajectory import ReferenceTrajectory, RestToRest
+
+__all__ = [
+    "CONTROLLERS",
+    "FLIGHT_GAINS",
+    "FLIGHT_READS",
+    "INTEGRAL_GAIN_PER_S3",
+    "Leg",
+    "ReferenceFlight",
+    "controller_param",
+    "flight_publishes",
+    "leg_params",
+    "max_error_param",
+    "position",
+    "reference_to",
+    "rpyt",
+    "speed",
+    "speed_param",
+    "target_of",
+    "tolerance_param",
+    "velocity_tolerance_param",
+    "vehicle_state",
+]
+
+CONTROLLERS = ("accel", "mpc")
+
+#: The estimates a flight hands to the next one: name -> (unit, doc).
+_ESTIMATES = {
+    "flight.disturbance.x": ("m/s^2", "the flight behaviors' integral estimate of a steady "
+                             "horizontal disturbance acceleration (wind), x"),
+    "flight.disturbance.y": ("m/s^2", "the flight behaviors' integral estimate of a steady "
+                             "horizontal disturbance acceleration (wind), y"),
+}
+
+
+def flight_publishes(behavior: str) -> tuple[SignalSpec, ...]:
+    """The estimate signals, as ``behavior`` declares them (every flight behavior publishes
+    the same names; the latest value wins)."""
+    return tuple(SignalSpec(name, SignalType.FLOAT, unit, doc, source=f"behavior:{behavior}")
+                 for name, (unit, doc) in _ESTIMATES.items())
+
+
+#: The signals every flight behavior reads (SI values); the ``flight.`` ones are absent until
+#: a flight behavior has run.
+FLIGHT_READS: tuple[str, ...] = (
+    "pose.x", "pose.y", "pose.z", "pose.roll", "pose.pitch", "pose.yaw",
+    "velocity.x", "velocity.y", "velocity.z", "estimator.thrust_gain", *_ESTIMATES,
+)
+
+#: Gains of the acceleration controller as the flight behaviors fly it (mine). The paper's
+#: deployed gains (Kp 2 / 1, Kd 5 / 7, control/config.py) limit-cycle on an autopilot whose
+#: attitude responds at 4 rad/s behind a 20 ms delay (the simulation's, aa §6.9), as
+#: docs/adapters.md reports for the sim's own position loop; these softer ones keep the
+#: phase margin, and the feed-forward of the degree-9 reference does most of the work.
+FLIGHT_GAINS = AccelerationControllerConfig(
+    position_gain_xy_per_s2=1.0, position_gain_z_per_s2=1.0, velocity_gain_xy_per_s=2.5,
+    velocity_gain_z_per_s=2.5, max_feedback_acc_m_s2=2.0)
+
+#: Integral gain on the horizontal position error (aa §7.2, RPYT velocity controller ki_xy
+#: 0.5; the original integrates the velocity error, this integrates the position error, which
+#: is what removes a standing offset), in (m/s^2) per (m s).
+INTEGRAL_GAIN_PER_S3 = 0.5
+#: Anti-windup: the disturbance estimate is clamped to this norm (m/s^2, mine: a tenth of g).
+MAX_DISTURBANCE_M_S2 = 1.0
+#: The acceleration controller takes its feed-forward this far ahead on the reference (mine):
+#: about the attitude's lag behind a command, 2 zeta / omega_n of its second-order response
+#: (0.44 s at omega_n 4 rad/s, zeta 0.875, aa §6.9). In the sim it cut the tracking error of a
+#: 1.1 m move from 21 cm to 6 cm (0.2 s: 11 cm, 0.5 s: 8 cm).
+FEEDFORWARD_LEAD_S = 0.4
+#: The MPC sends the command this many model steps (20 ms each) ahead, to cover the
+#: autopilot's command delay (the original looks ahead up to 0.2 s, aa §6.9). In the sim one
+#: step oscillated after about 10 s of hover; two held 30 s within 3 cm on four seeds.
+MPC_LOOK_AHEAD_STEPS = 2
+
+
+def controller_param() -> dict[str, Any]:
+    """The ``controller`` param: which of the paper's controllers flies the reference."""
+    return {
+        "description": "Which controller flies the reference: 'accel', the acceleration-based "
+                       "controller (paper eq. 1-6), or 'mpc', the model predictive controller "
+                       "(eq. 7-9)",
+        "enum": list(CONTROLLERS),
+        "default": "accel",
+    }
+
+
+def speed_param(doc: str, default: float) -> dict[str, Any]:
+    """An average speed of a degree-9 reference (the peak is 2.46 times larger, aa §6.6)."""
+    return quantity_param("m/s", doc, default=default, exclusive_minimum=0.0, maximum=1.5)
+
+
+def min_duration_param(default: float = 4.0) -> dict[str, Any]:
+    return quantity_param("s", "Shortest duration of the reference, however short the "
+                          "distance (aa §7.2 min_tf 4 s)", default=default, minimum=0.1,
+                          maximum=120.0)
+
+
+def tolerance_param(doc: str, default: float) -> dict[str, Any]:
+    return quantity_param("m", doc, default=default, exclusive_minimum=0.0, maximum=5.0)
+
+
+def velocity_tolerance_param() -> dict[str, Any]:
+    return quantity_param("m/s", "Speed below which the vehicle counts as stopped (aa §7.1 "
+                          "velocity tolerance 0.1 m/s)", default=0.1, exclusive_minimum=0.0,
+                          maximum=2.0)
+
+
+def max_error_param(default: float) -> dict[str, Any]:
+    return quantity_param("m", "Distance from the reference beyond which the flight has "
+                          "diverged and the behavior fails", default=default,
+                          exclusive_minimum=0.0, maximum=50.0)
+
+
+def leg_params() -> dict[str, dict[str, Any]]:
+    """The params of one leg of flight to a target (``goto``, each leg of ``waypoints``)."""
+    return {
+        "controller": controller_param(),
+        "speed": speed_param("Average speed of the reference (its peak is 2.46 times it)",
+                             0.3),
+        "min_duration": min_duration_param(),
+        "tolerance": tolerance_param("Distance from the target within which it counts as "
+                                     "reached", 0.08),
+        "velocity_tolerance": velocity_tolerance_param(),
+        "max_error": max_error_param(0.5),
+        "settle_timeout": quantity_param(
+            "s", "How long after the reference ends the vehicle may take to come within "
+            "tolerance and slow down before the behavior fails with 'diverged'", default=5.0,
+            exclusive_minimum=0.0, maximum=600.0),
+    }
+
+
+@dataclass(frozen=True)
+class Leg:
+    """The settings of one leg (the :func:`leg_params`, in SI)."""
+
+    speed_m_s: float
+    min_duration_s: float
+    tolerance_m: float
+    velocity_tolerance_m_s: float
+    max_error_m: float
+    settle_timeout_s: float
+
+    @classmethod
+    def from_params(cls, params: Mapping[str, Any]) -> Leg:
+        return cls(float(params["speed"]), float(params["min_duration"]),
+                   float(params["tolerance"]), float(params["velocity_tolerance"]),
+                   float(params["max_error"]), float(params["settle_timeout"]))
+
+
+def target_of(params: Mapping[str, Any], here: Sequence[float], origin: Sequence[float],
+              relative: bool) -> tuple[float, float, float]:
+    """The target position from the params ``x``/``y``/``z`` (each absent: ``here``'s), as
+    offsets from ``origin`` when ``relative``."""
+    out = []
+    for i, axis in enumerate("xyz"):
+        if axis not in params:
+            out.append(float(here[i]))
+        elif relative:
+            out.append(float(origin[i]) + float(params[axis]))
+        else:
+            out.append(float(params[axis]))
+    return (out[0], out[1], out[2])
+
+
+def vehicle_state(signals: Mapping[str, Any],
+                  angular_velocity_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+                  ) -> VehicleState:
+    """The controllers' view of the vehicle from this tick's signals (SI)."""
+    kt = float(signals["estimator.thrust_gain"])
+    return VehicleState(
+        position_m=(float(signals["pose.x"]), float(signals["pose.y"]),
+                    float(signals["pose.z"])),
+        velocity_m_s=(float(signals["velocity.x"]), float(signals["velocity.y"]),
+                      float(signals["velocity.z"])),
+        yaw_rad=float(signals["pose.yaw"]), roll_rad=float(signals["pose.roll"]),
+        pitch_rad=float(signals["pose.pitch"]), angular_velocity_rad_s=angular_velocity_rad_s,
+        thrust_gain_m_s2=kt if kt > 0.0 else None)
+
+
+def _estimate(signals: Mapping[str, Any], name: str) -> float:
+    value = signals.get(name)
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+        return float(value)
+    return 0.0
+
+
+def position(signals: Mapping[str, Any]) -> tuple[float, float, float]:
+    return (float(signals["pose.x"]), float(signals["pose.y"]), float(signals["pose.z"]))
+
+
+def speed(signals: Mapping[str, Any]) -> float:
+    return math.sqrt(sum(float(signals[f"velocity.{a}"]) ** 2 for a in "xyz"))
+
+
+def rpyt(cmd: RPYTCommand) -> dict[str, Any]:
+    """The ``rpyt`` command for the adapter."""
+    return {"rpyt": {"roll_rad": cmd.roll_rad, "pitch_rad": cmd.pitch_rad,
+                     "yaw_rate_rad_s": cmd.yaw_rate_rad_s,
+                     "thrust_normalised": cmd.thrust_normalised}}
+
+
+def reference_to(start: Sequence[float], start_yaw_rad: float, goal: Sequence[float],
+                 goal_yaw_rad: float, speed_m_s: float, min_duration_s: float) -> RestToRest:
+    """The degree-9 rest-to-rest reference over (x, y, z, yaw) from a pose to a pose, with the
+    original's duration rule (aa §6.6) and the turn taken the short way."""
+    from missionlang.control.trajectory import duration_for, rest_to_rest
+
+    turn = math.remainder(goal_yaw_rad - start_yaw_rad, 2.0 * math.pi)
+    distance = math.dist(start, goal)
+    duration = duration_for(distance, speed_m_s, min_duration_s)
+    return rest_to_rest([*start, start_yaw_rad], [*goal, start_yaw_rad + turn], duration)
+
+
+class ReferenceFlight:
+    """Flies one reference trajectory over (x, y, z, yaw) with the chosen controller.
+
+    :meth:`begin` takes the reference (time 0 of it at ``t``) and the controller and forgets
+    everything of the previous flight; :meth:`command` is called once per tick and returns
+    the ``rpyt`` command. The MPC is built on first use and kept for the instance's life
+    (building it compiles its CasADi functions); the acceleration controller is stateless.
+    """
+
+    def __init__(self) -> None:
+        self._accel = AccelerationController(FLIGHT_GAINS)
+        self._mpc: MPCController | None = None
+        self._kind = "accel"
+        self._trajectory: ReferenceTrajectory | None = None
+        self._start_s = 0.0
+        self._disturbance = [0.0, 0.0, 0.0]
+        self._last: tuple[float, float, float, float] | None = None  # t, roll, pitch, yaw
+        self._last_t: float | None = None
+        self.error_m = 0.0  # distance from the reference at the last command
+
+    def begin(self, t: float, trajectory: ReferenceTrajectory, controller: str,
+              signals: Mapping[str, Any]) -> None:
+        """Fly ``trajectory`` from ``t`` on; the estimates start from the latest published
+        ones in ``signals`` (zero when no flight behavior has run yet)."""
+        if controller not in CONTROLLERS:
+            raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
+        self._kind = controller
+        self._trajectory = trajectory
+        self._start_s = t
+        self._disturbance = [_estimate(signals, "flight.disturbance.x"),
+                             _estimate(signals, "flight.disturbance.y"), 0.0]
+        self._last = None
+        self._last_t = None
+        self.error_m = 0.0
+        if controller == "mpc":
+            if self._mpc is None:
+                from missionlang.control.mpc import MPCConfig, MPCController
+
+                self._mpc = MPCController(MPCConfig(look_ahead_steps=MPC_LOOK_AHEAD_STEPS))
+            self._mpc.reset()
+            self._mpc.set_trajectory(trajectory, t)
+
+    def retarget(self, t: float, trajectory: ReferenceTrajectory) -> None:
+        """Fly a new reference from ``t`` on, keeping the disturbance estimate and the MPC's
+        warm start (the next leg of a waypoint tour)."""
+        self._trajectory = trajectory
+        self._start_s = t
+        if self._mpc is not None and self._kind == "mpc":
+            self._mpc.set_trajectory(trajectory, t)
+
+    @property
+    def trajectory(self) -> ReferenceTrajectory:
+        if self._trajectory is None:
+            raise RuntimeError("ReferenceFlight.begin() was not called")
+        return self._trajectory
+
+    def estimates(self) -> dict[str, float]:
+        """The values of the ``flight.`` signals now, for ``StepResult.signals``."""
+        return {"flight.disturbance.x": self._disturbance[0],
+                "flight.disturbance.y": self._disturbance[1]}
+
+    def judge(self, t: float, signals: Mapping[str, Any], leg: Leg) -> str | None:
+        """``reached`` when the reference has ended and the vehicle is within tolerance of its
+        goal and slow; ``diverged`` when it strays beyond ``max_error`` from the reference or
+        has not settled ``settle_timeout`` after its end; None while flying."""
+        if self.error_m > leg.max_error_m:
+            return "diverged"
+        late_s = t - self._start_s - self.trajectory.duration_s
+        if late_s < 0.0:
+            return None
+        if (math.dist(position(signals), self.goal()) <= leg.tolerance_m
+                and speed(signals) <= leg.velocity_tolerance_m_s):
+            return "reached"
+        return "diverged" if late_s > leg.settle_timeout_s else None
+
+    def goal(self) -> tuple[float, float, float]:
+        """Where the reference ends (a finite one: a degree-9 rest-to-rest reference)."""
+        g = self.trajectory.sample(self.trajectory.duration_s)[0]
+        return (float(g[0]), float(g[1]), float(g[2]))
+
+    def command(self, t: float, signals: Mapping[str, Any]) -> dict[str, Any]:
+        """This tick's ``rpyt`` command towards the reference at ``t``."""
+        p, v, a = self.trajectory.sample(t - self._start_s)
+        dt = 0.0 if self._last_t is None else t - self._last_t
+        self._last_t = t
+        state = vehicle_state(signals, self._rates(t, signals))
+        error = [float(p[i]) - state.position_m[i] for i in range(3)]
+        self.error_m = math.sqrt(sum(e * e for e in error))
+        self._integrate(error, dt)
+        d = self._disturbance
+        if self._kind == "mpc":
+            assert self._mpc is not None
+            self._mpc.external_acc_m_s2 = (d[0], d[1], d[2])
+            reference = TrackingReference((float(p[0]), float(p[1]), float(p[2])),
+                                          (float(v[0]), float(v[1]), float(v[2])),
+                                          (float(a[0]), float(a[1]), float(a[2])),
+                                          yaw_rad=float(p[3]), yaw_rate_rad_s=float(v[3]))
+            cmd = self._mpc.update(t, state, reference)
+        else:
+            # The feed-forward acceleration from a little ahead: the attitude takes that long
+            # to turn the thrust where the reference wants it.
+            a = self.trajectory.sample(t - self._start_s + FEEDFORWARD_LEAD_S)[2]
+            reference = TrackingReference((float(p[0]), float(p[1]), float(p[2])),
+                                          (float(v[0]), float(v[1]), float(v[2])),
+                                          (float(a[0]) - d[0], float(a[1]) - d[1],
+                                           float(a[2]) - d[2]),
+                                          yaw_rad=float(p[3]), yaw_rate_rad_s=float(v[3]))
+            cmd = self._accel.update(t, state, reference)
+        return rpyt(cmd)
+
+    def _integrate(self, error: list[float], dt: float) -> None:
+        """d <- d - Ki e dt on x and y (z is the thrust-gain estimator's), norm-clamped."""
+        d = self._disturbance
+        d[0] -= INTEGRAL_GAIN_PER_S3 * error[0] * dt
+        d[1] -= INTEGRAL_GAIN_PER_S3 * error[1] * dt
+        norm = math.hypot(d[0], d[1])
+        if norm > MAX_DISTURBANCE_M_S2:
+            d[0] *= MAX_DISTURBANCE_M_S2 / norm
+            d[1] *= MAX_DISTURBANCE_M_S2 / norm
+
+    def _rates(self, t: float, signals: Mapping[str, Any]) -> tuple[float, float, float]:
+        """Body rates from the change of roll, pitch and yaw since the last tick (the MPC's
+        model state includes them; the acceleration controller ignores them)."""
+        roll, pitch = float(signals["pose.roll"]), float(signals["pose.pitch"])
+        yaw = float(signals["pose.yaw"])
+        last, self._last = self._last, (t, roll, pitch, yaw)
+        if last is None or t <= last[0]:
+            return (0.0, 0.0, 0.0)
+        from missionlang.control.mpc import body_rates_from_rpy_rates
+
+        dt = t - last[0]
+        return body_rates_from_rpy_rates(roll, pitch, (
+            (roll - last[1]) / dt, (pitch - last[2]) / dt,
+            math.remainder(yaw - last[3], 2.0 * math.pi) / dt))
+

@@ -1,0 +1,154 @@
+"""``arm``: the manipulator's commands: fold, right-angle fold, a Cartesian pose, power.
+
+The original's arm board took FOLD_ARM, RIGHT_ARM, POWER_ON / POWER_OFF and end-effector
+poses (aa §9.3), and its arm states finished when the arm reported the command done (aa §4.4).
+Here, with the joint angles ``arm.joint1``/``arm.joint2`` (q1 from the arm frame's first axis,
+straight down at level attitude; q2 of the forearm from the upper arm; counter-clockwise
+positive, towards the vehicle's nose):
+
+* ``fold``: q = (pi/2, -(pi - 0.05)): the upper arm forward along the body, the forearm folded
+  back onto it (the elbow's limit), above the landing gear's feet, for take-off and landing;
+* ``right_angle``: q = (pi/2, -pi/2): the upper arm forward, the forearm straight down, the
+  original's right-angle fold that carries the gripper in front of and below the vehicle;
+
+both driven by a proportional joint-velocity law (``arm_joint_velocity``, within the arm's
+0.7 rad/s), ``done`` when both joints are within ``joint_tolerance``;
+
+* ``pose``: the end effector to (``x``, ``z``) in the arm frame (origin at the shoulder, x
+  down, z towards the nose at level attitude) with the platform's Cartesian arm controller
+  (``arm_cartesian``, as the original's built-in pose controller, aa §6.5), ``done`` when the
+  forward kinematics of the measured joints (link lengths ``link1``, ``link2``) is within
+  ``tolerance``; ``unreachable`` at once when the point lies outside the arm's annulus;
+* ``power_on`` / ``power_off``: ``arm_power``, ``done`` when ``arm.powered`` says so.
+
+Moving an unpowered arm fails with ``unpowered`` (the original's "arm disabled" Abort); any
+motion not done within ``timeout`` fails with ``timed_out``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+from missionlang.behavior import (
+    Behavior,
+    BehaviorContext,
+    Status,
+    StepResult,
+    params_object,
+    quantity_param,
+)
+
+if TYPE_CHECKING:  # numpy loads when a pose is asked for, not when a mission compiles
+    from missionlang.control.arm import PlanarArm
+
+#: Joint targets (q1, q2) in rad of the two folds.
+FOLD_RAD = (math.pi / 2, -(math.pi - 0.05))
+RIGHT_ANGLE_RAD = (math.pi / 2, -math.pi / 2)
+#: Gain of the joint-space law q_dot = K (q_target - q), clipped to the joint speed limit
+#: (mine: a 0.5 s time constant, the Cartesian controller's, control/arm.py).
+JOINT_GAIN_PER_S = 2.0
+MAX_JOINT_SPEED_RAD_S = 0.7  # aa §7.1 "max joint velocity 0.7"
+_HOLD: Mapping[str, Any] = {"arm_joint_velocity": [0.0, 0.0]}
+ACTIONS = ("fold", "right_angle", "pose", "power_on", "power_off")
+
+
+class Arm(Behavior):
+    """Fold, right-angle fold, move the end effector to a pose, or power the arm on or off."""
+
+    name = "arm"
+    summary = ("The manipulator: fold, right-angle fold, an end-effector pose in the arm frame, "
+               "power on or off; 'done' when the arm is there.")
+    params_schema = params_object({
+        "action": {"description": "What to do: 'fold' (for take-off and landing), "
+                   "'right_angle' (forearm down, ready to grasp), 'pose' (end effector to x, z), "
+                   "'power_on' or 'power_off'", "enum": list(ACTIONS), "default": "fold"},
+        "x": quantity_param("m", "End-effector target along the arm frame's first axis "
+                            "(down at level attitude, from the shoulder), for 'pose'",
+                            default=0.35, minimum=-1.0, maximum=1.0),
+        "z": quantity_param("m", "End-effector target along the arm frame's second axis "
+                            "(towards the nose), for 'pose'", default=0.2, minimum=-1.0,
+                            maximum=1.0),
+        "tolerance": quantity_param("m", "End-effector distance from the target within which "
+                                    "'pose' is done (aa §7.2 arm tolerance 0.02 m)",
+                                    default=0.02, exclusive_minimum=0.0, maximum=0.5),
+        "joint_tolerance": quantity_param("rad", "Joint-angle error within which a fold is "
+                                          "done", default=0.05, exclusive_minimum=0.0,
+                                          maximum=1.0),
+        "link1": quantity_param("m", "Length of the upper arm, shoulder to elbow (the "
+                                "table_shelf world's)", default=0.30, exclusive_minimum=0.0,
+                                maximum=2.0),
+        "link2": quantity_param("m", "Length of the forearm, elbow to end effector",
+                                default=0.25, exclusive_minimum=0.0, maximum=2.0),
+        "timeout": quantity_param("s", "How long the motion may take before failing with "
+                                  "'timed_out'", default=10.0, exclusive_minimum=0.0,
+                                  maximum=600.0),
+    })
+    success_outcomes = ("done",)
+    failure_outcomes = ("unpowered", "unreachable", "timed_out")
+    reads = ("arm.powered", "arm.joint1", "arm.joint2")
+    can_block = False
+
+    def __init__(self) -> None:
+        self._action = "fold"
+        self._target = (0.0, 0.0)
+        self._tolerance = 0.02
+        self._arm: PlanarArm | None = None
+        self._deadline_s = 0.0
+        self._stopped = False
+
+    def start(self, ctx: BehaviorContext, params: Mapping[str, Any], t: float) -> None:
+        self._action = str(params["action"])
+        self._deadline_s = t + float(params["timeout"])
+        self._stopped = False
+        if self._action == "pose":
+            self._target = (float(params["x"]), float(params["z"]))
+            self._tolerance = float(params["tolerance"])
+            from missionlang.control.arm import ArmConfig, PlanarArm
+
+            self._arm = PlanarArm(ArmConfig(link_lengths_m=(float(params["link1"]),
+                                                            float(params["link2"]))))
+        else:
+            self._target = RIGHT_ANGLE_RAD if self._action == "right_angle" else FOLD_RAD
+            self._tolerance = float(params["joint_tolerance"])
+
+    def step(self, ctx: BehaviorContext, t: float) -> StepResult:
+        signals = ctx.signals
+        powered = bool(signals["arm.powered"])
+        if self._action in ("power_on", "power_off"):
+            wanted = self._action == "power_on"
+            if powered == wanted:
+                return StepResult("done")
+            if t >= self._deadline_s:
+                return StepResult("timed_out")
+            return StepResult(Status.RUNNING, {"arm_power": wanted})
+        if not powered:
+            return StepResult("unpowered")
+        q = (float(signals["arm.joint1"]), float(signals["arm.joint2"]))
+        if self._action == "pose":
+            assert self._arm is not None
+            if not self._arm.is_reachable(self._target):
+                return StepResult("unreachable")
+            there = math.dist(self._arm.forward(q).tolist(), self._target) <= self._tolerance
+            commands: dict[str, Any] = {"arm_cartesian": list(self._target)}
+        else:
+            errors = [self._target[i] - q[i] for i in range(2)]
+            there = all(abs(e) <= self._tolerance for e in errors)
+            commands = {"arm_joint_velocity": [
+                max(-MAX_JOINT_SPEED_RAD_S, min(MAX_JOINT_SPEED_RAD_S, JOINT_GAIN_PER_S * e))
+                for e in errors]}
+        if there and self._action != "pose":
+            # Stop the joints first and finish on the next tick: the commands of the tick
+            # that ends the state are dropped when its transition fires, and a joint left
+            # with a velocity would keep turning. A pose target is held by the platform.
+            if self._stopped:
+                return StepResult("done", _HOLD)
+            self._stopped = True
+            return StepResult(Status.RUNNING, _HOLD)
+        self._stopped = False
+        if there:
+            return StepResult("done", commands)
+        if t >= self._deadline_s:
+            return StepResult("timed_out", commands)
+        return StepResult(Status.RUNNING, commands)

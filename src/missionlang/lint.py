@@ -1,0 +1,566 @@
+"""The mission linter: the recovery story checked before a mission flies (docs/lint-rules.md).
+
+Owns the rules (``RULES``: stable codes L001-L012 with their default severity and a title),
+:func:`lint_mission`, which runs them on a compiled :class:`~missionlang.ir.Mission` and returns
+findings as :class:`~missionlang.diagnostics.Diagnostic` records (each with a counter-example
+path from the initial state where one exists), the ``# missionlang: disable=CODE`` line
+suppression, and the SARIF 2.1.0 rendering (:func:`render_sarif`; text, JSON and GitHub go
+through missionlang.diagnostics).
+
+The model: the mission is in one *leaf* state at a time (with its ancestors active). From a
+leaf, the transitions of the leaf and of every ancestor, and the interrupts that are not
+suspended (S4: excepted or targeting an active state), lead to the leaf their target enters
+(down the ``initial`` children). A final child of a composite finishes it (S14) and continues
+with the composite's ``outcome: done|failed`` transitions. An unhandled failure goes to
+``safe_state`` (S12), and so does ``abort``. A retry's ``then`` is an edge too. The rules
+about getting stuck (L002, L006) count only the mission's own edges, not the implicit
+``abort``.
+
+Imports the IR, diagnostics, guards (to re-read guard text), signals and the behavior
+registry; must not import the interpreter, runner, adapters or CLI.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections import deque
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from missionlang import ir
+from missionlang.behavior import ERROR_OUTCOME
+from missionlang.diagnostics import Diagnostic, Severity
+from missionlang.guards import Compare, GuardError, Name, Number, parse_guard
+from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue
+
+__all__ = ["RULES", "Rule", "lint_mission", "render_sarif", "suppressed"]
+
+
+@dataclass(frozen=True)
+class Rule:
+    code: str
+    title: str
+    severity: Severity
+
+
+RULES: Mapping[str, Rule] = {r.code: r for r in (
+    Rule("L001", "unreachable state", Severity.WARNING),
+    Rule("L002", "non-final state with no way out", Severity.ERROR),
+    Rule("L003", "failure outcome nothing handles", Severity.WARNING),
+    Rule("L004", "blocking behavior without a timeout", Severity.WARNING),
+    Rule("L005", "recovery cycle without a retry bound", Severity.WARNING),
+    Rule("L006", "neither safe_state nor a final state can be reached", Severity.ERROR),
+    Rule("L007", "transition shadowed by an earlier one", Severity.WARNING),
+    Rule("L008", "unused param", Severity.WARNING),
+    Rule("L009", "unused event", Severity.WARNING),
+    Rule("L010", "interrupt that can never fire", Severity.WARNING),
+    Rule("L011", "'for' duration shorter than one tick", Severity.WARNING),
+    Rule("L012", "bare number compared with a quantity", Severity.WARNING),
+)}
+
+DOCS_URL = "docs/lint-rules.md"
+_DISABLE = re.compile(r"#\s*missionlang:\s*disable=([A-Za-z0-9_,\s]+)")
+
+
+@dataclass(frozen=True)
+class _Edge:
+    target_leaf: str
+    label: str  # how it is written: "outcome 'lost'", "after 5 s", "interrupt 0"
+    transition: ir.Transition | None  # None for interrupts and implicit edges
+    implicit: bool = False  # abort / S12 fallback to safe_state
+
+
+class _Model:
+    def __init__(self, mission: ir.Mission, can_block: Mapping[str, bool]):
+        self.m = mission
+        self.states = mission.states
+        self.can_block = can_block
+        self.leaves = [n for n, s in self.states.items() if s.kind is not ir.StateKind.COMPOSITE]
+        self.start = self.enter(mission.initial)
+        self.edges = {leaf: list(self._edges(leaf)) for leaf in self.leaves}
+
+    def chain(self, name: str) -> list[str]:
+        out = []
+        current: str | None = name
+        while current is not None:
+            out.append(current)
+            current = self.states[current].parent
+        return out
+
+    def enter(self, name: str) -> str:
+        state = self.states[name]
+        while state.kind is ir.StateKind.COMPOSITE and state.initial is not None:
+            state = self.states[state.initial]
+        return state.name
+
+    def handled_outcomes(self, name: str) -> set[str]:
+        return {t.outcome for t in self.states[name].transitions
+                if t.trigger is ir.TriggerKind.OUTCOME and t.outcome is not None}
+
+    def _edges(self, leaf: str) -> Iterator[_Edge]:
+        state = self.states[leaf]
+        chain = self.chain(leaf)
+        if state.kind is ir.StateKind.FINAL:
+            if state.parent is None:
+                return  # the mission ends
+            parent = self.states[state.parent]
+            outcome = ir.COMPOSITE_DONE if state.final is ir.FinalKind.SUCCESS \
+                else ir.COMPOSITE_FAILED
+            for t in parent.transitions:
+                if t.trigger is ir.TriggerKind.OUTCOME and t.outcome == outcome:
+                    yield from self._transition_edges(t)
+            if outcome not in self.handled_outcomes(parent.name) and self.m.safe_state and \
+                    outcome == ir.COMPOSITE_FAILED:
+                yield _Edge(self.enter(self.m.safe_state), "unhandled 'failed'", None, True)
+            return
+        for name in chain:
+            for t in self.states[name].transitions:
+                yield from self._transition_edges(t)
+        for it in self.m.interrupts:
+            if it.except_states.intersection(chain) or it.target in chain:
+                continue
+            yield _Edge(self.enter(it.target), f"interrupt {it.index}", None)
+        safe = self.m.safe_state
+        if safe is not None and safe not in chain:
+            if state.behavior is not None:
+                unhandled = set(state.failure_outcomes) - self.handled_outcomes(leaf)
+                if unhandled:
+                    yield _Edge(self.enter(safe), "unhandled failure", None, True)
+            yield _Edge(self.enter(safe), "abort", None, True)
+
+    def _transition_edges(self, t: ir.Transition) -> Iterator[_Edge]:
+        yield _Edge(self.enter(t.target), _trigger_text(t), t)
+        if t.retry is not None:
+            yield _Edge(self.enter(t.retry.then), _trigger_text(t) + " (retries used up)", t)
+
+    def reach(self, start: str, *, explicit_only: bool = False,
+              skip: frozenset[str] = frozenset()) -> dict[str, tuple[str, str] | None]:
+        """Leaves reachable from ``start``, each with its predecessor and edge label."""
+        parents: dict[str, tuple[str, str] | None] = {start: None}
+        queue = deque([start])
+        while queue:
+            leaf = queue.popleft()
+            for e in self.edges[leaf]:
+                if explicit_only and e.implicit:
+                    continue
+                if e.transition is not None and e.transition.id in skip:
+                    continue
+                if e.target_leaf not in parents:
+                    parents[e.target_leaf] = (leaf, e.label)
+                    queue.append(e.target_leaf)
+        return parents
+
+    def path_text(self, parents: Mapping[str, tuple[str, str] | None], leaf: str) -> str:
+        steps = [leaf]
+        current = parents.get(leaf)
+        while current is not None:
+            steps.append(current[0])
+            current = parents.get(current[0])
+        return " → ".join(reversed(steps))
+
+
+def _trigger_text(t: ir.Transition) -> str:
+    if t.trigger is ir.TriggerKind.EVENT:
+        return f"event '{t.event}'"
+    if t.trigger is ir.TriggerKind.OUTCOME:
+        return f"outcome '{t.outcome}'"
+    if t.trigger is ir.TriggerKind.AFTER:
+        return f"after {t.after_s:g} s"
+    return f"when {t.guard.text if t.guard else ''}"
+
+
+def lint_mission(mission: ir.Mission, *, can_block: Mapping[str, bool] | None = None,
+                 signals: SignalCatalogue | None = None) -> list[Diagnostic]:
+    """Every finding of every rule on ``mission``, in file and line order. ``can_block`` maps
+    a state's name to whether its behavior can run forever with its params (default: each
+    behavior class's ``blocks(params)``, from the behavior registry); ``signals`` is the
+    catalogue guards were checked against (default: the standard signals, the behaviors'
+    published ones and the mission's variables)."""
+    if can_block is None:
+        can_block = _can_block(mission)
+    if signals is None:
+        signals = _catalogue(mission)
+    model = _Model(mission, can_block)
+    findings: list[Diagnostic] = []
+    reached = model.reach(model.start)
+    findings += _unreachable(model, reached)
+    findings += _stuck(model, reached)
+    findings += _unhandled_outcomes(model, reached)
+    findings += _blocking(model)
+    findings += _unbounded_recovery(model, reached)
+    findings += _shadowed(model)
+    findings += _unused(mission)
+    findings += _dead_interrupts(model, reached)
+    findings += _short_holds(mission)
+    findings += _bare_numbers(mission, signals)
+    findings.sort(key=lambda d: (d.file, d.line, d.column, d.code))
+    return findings
+
+
+def _finding(code: str, origin: ir.Origin, message: str, hint: str | None = None
+             ) -> Diagnostic:
+    return Diagnostic(origin.file, origin.line, origin.column, code, message, hint=hint,
+                      severity=RULES[code].severity)
+
+
+def _unreachable(model: _Model, reached: Mapping[str, object]) -> list[Diagnostic]:
+    active = {s for leaf in reached for s in model.chain(leaf)}
+    out = []
+    for name, state in model.states.items():
+        if name in active:
+            continue
+        if state.parent is not None and state.parent not in active:
+            continue  # its composite is reported
+        out.append(_finding("L001", state.origin, f"state '{name}' can never be entered",
+                            "no transition, interrupt or initial leads to it; remove it or add "
+                            "a transition to it"))
+    return out
+
+
+def _stuck(model: _Model, reached: Mapping[str, tuple[str, str] | None]) -> list[Diagnostic]:
+    out = []
+    safe = model.m.safe_state
+    # The leaves from which a top-level final state or the safe state can be reached: one
+    # search backwards from those, over the mission's own edges.
+    backwards: dict[str, list[str]] = {leaf: [] for leaf in model.leaves}
+    for leaf, edges in model.edges.items():
+        for e in edges:
+            if not e.implicit:
+                backwards[e.target_leaf].append(leaf)
+    goals = [leaf for leaf in model.leaves
+             if (model.states[leaf].kind is ir.StateKind.FINAL
+                 and model.states[leaf].parent is None)
+             or (safe is not None and safe in model.chain(leaf))]
+    can_finish = set(goals)
+    queue = deque(goals)
+    while queue:
+        for before in backwards[queue.popleft()]:
+            if before not in can_finish:
+                can_finish.add(before)
+                queue.append(before)
+    for leaf in reached:
+        state = model.states[leaf]
+        if state.kind is ir.StateKind.FINAL and state.parent is None:
+            continue
+        if not any(not e.implicit for e in model.edges[leaf]):
+            out.append(_finding(
+                "L002", state.origin, f"state '{leaf}' has no way out "
+                f"(path: {model.path_text(reached, leaf)})",
+                "add a transition (an outcome, an 'after' timeout) or make it final"))
+        elif leaf not in can_finish:
+            out.append(_finding(
+                "L006", state.origin, f"from state '{leaf}' neither safe_state nor a final "
+                f"state can be reached (path: {model.path_text(reached, leaf)})",
+                "its transitions only lead round in a loop; give the loop an exit"))
+    return out
+
+
+def _unhandled_outcomes(model: _Model, reached: Mapping[str, tuple[str, str] | None]
+                        ) -> list[Diagnostic]:
+    out = []
+    for name, state in model.states.items():
+        if state.behavior is None:
+            continue
+        handled = model.handled_outcomes(name)
+        for outcome in state.failure_outcomes:
+            if outcome in handled or outcome == ERROR_OUTCOME:
+                continue  # 'error' (a plugin fault) always goes to safe_state (S13)
+            where = f" (path: {model.path_text(reached, name)})" if name in reached else ""
+            fallback = (f"it goes to safe_state '{model.m.safe_state}' (S12)"
+                        if model.m.safe_state else "with no safe_state the mission stops there")
+            out.append(_finding(
+                "L003", state.origin, f"{name}: outcome '{outcome}' of behavior "
+                f"'{state.behavior}' is not handled{where}",
+                f"add '- outcome: {outcome}' with a recovery target; unhandled, {fallback}"))
+    return out
+
+
+def _blocking(model: _Model) -> list[Diagnostic]:
+    out = []
+    for name, state in model.states.items():
+        if state.behavior is None or not model.can_block.get(name, True):
+            continue
+        timed = False
+        for ancestor in model.chain(name):
+            for t in model.states[ancestor].transitions:
+                if t.trigger is ir.TriggerKind.AFTER or (
+                        t.guard is not None and t.guard.signals & {"state.time_s", "t"}):
+                    timed = True
+        if not timed:
+            out.append(_finding(
+                "L004", state.origin, f"state '{name}' runs '{state.behavior}', which can run "
+                "forever, and has no timeout", "add '- after: 30 s' (to a recovery state) on "
+                "it or on a composite around it"))
+    return out
+
+
+def _unbounded_recovery(model: _Model, reached: Mapping[str, tuple[str, str] | None]
+                        ) -> list[Diagnostic]:
+    out = []
+    bounded = frozenset(t.id for t in model.m.transitions() if t.retry is not None)
+    component = _components(model, bounded)
+    for t in model.m.transitions():
+        if not t.recovery or t.retry is not None:
+            continue
+        target = model.enter(t.target)
+        # It can repeat when its target leads back to a leaf inside its source: the two are
+        # in one strongly connected component of the graph without retry-bounded edges.
+        back = [leaf for leaf in model.leaves if t.source in model.chain(leaf)
+                and component[leaf] == component[target]]
+        if not back:
+            continue
+        ahead = model.reach(target, explicit_only=True, skip=bounded)
+        cycle = model.path_text(ahead, back[0])
+        out.append(_finding(
+            "L005", t.origin, f"recovery edge {t.source} → {t.target} ({_trigger_text(t)}) "
+            f"can repeat forever: {t.source} → {cycle}",
+            "bound it: 'retry: {max: 3, then: STATE}' on this transition or one in the loop"))
+    return out
+
+
+def _components(model: _Model, skip: frozenset[str]) -> dict[str, int]:
+    """Strongly connected components (Tarjan's algorithm, iterative) of the leaves over the
+    mission's own edges, leaving out the transitions in ``skip``."""
+    graph = {leaf: [e.target_leaf for e in edges if not e.implicit
+                    and not (e.transition is not None and e.transition.id in skip)]
+             for leaf, edges in model.edges.items()}
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    on_stack: set[str] = set()
+    stack: list[str] = []
+    component: dict[str, int] = {}
+    counter = 0
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, 0)]
+        while work:
+            node, i = work.pop()
+            if i == 0:
+                index[node] = low[node] = counter
+                counter += 1
+                stack.append(node)
+                on_stack.add(node)
+            recurse = False
+            for j in range(i, len(graph[node])):
+                nxt = graph[node][j]
+                if nxt not in index:
+                    work.append((node, j + 1))
+                    work.append((nxt, 0))
+                    recurse = True
+                    break
+                if nxt in on_stack:
+                    low[node] = min(low[node], index[nxt])
+            if recurse:
+                continue
+            if low[node] == index[node]:
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    component[member] = index[node]
+                    if member == node:
+                        break
+            if work:
+                parent = work[-1][0]
+                low[parent] = min(low[parent], low[node])
+    return component
+
+
+def _shadowed(model: _Model) -> list[Diagnostic]:
+    out = []
+    for state in model.states.values():
+        seen: list[ir.Transition] = []
+        for t in state.transitions:
+            for earlier in seen:
+                if earlier.guard is not None or earlier.trigger is not t.trigger:
+                    continue
+                if (t.trigger is ir.TriggerKind.EVENT and t.event == earlier.event) or \
+                        (t.trigger is ir.TriggerKind.OUTCOME and t.outcome == earlier.outcome) \
+                        or (t.trigger is ir.TriggerKind.AFTER
+                            and (earlier.after_s or 0.0) <= (t.after_s or 0.0)):
+                    out.append(_finding(
+                        "L007", t.origin, f"{state.name}: this transition ({_trigger_text(t)}) "
+                        f"never fires: the earlier one at line {earlier.origin.line} "
+                        f"({_trigger_text(earlier)}) always takes it first",
+                        "remove it, or give the earlier one a 'when' condition"))
+                    break
+            seen.append(t)
+    return out
+
+
+def _unused(mission: ir.Mission) -> list[Diagnostic]:
+    out = []
+    for file, name, origin in mission.params_declared:
+        if (file, name) not in mission.params_used:
+            out.append(_finding("L008", origin, f"param '{name}' is never used",
+                                f"remove it, or refer to it as '${name}'"))
+    used = {t.event for t in mission.transitions() if t.event} | \
+        {i.event for i in mission.interrupts if i.event} | \
+        {str(a.args) for a in _all_actions(mission) if a.name == "emit"}
+    for name, origin in mission.event_origins.items():
+        if name not in used and name != ir.ABORT_EVENT:
+            out.append(_finding("L009", origin, f"event '{name}' is never used",
+                                "no transition or interrupt handles it and no action emits it"))
+    return out
+
+
+def _all_actions(mission: ir.Mission) -> Iterable[ir.Action]:
+    for s in mission.states.values():
+        yield from s.enter
+        yield from s.exit
+        for t in s.transitions:
+            yield from t.actions
+    for i in mission.interrupts:
+        yield from i.actions
+
+
+def _dead_interrupts(model: _Model, reached: Mapping[str, object]) -> list[Diagnostic]:
+    out = []
+    for it in model.m.interrupts:
+        live = [leaf for leaf in reached if model.states[leaf].kind is not ir.StateKind.FINAL
+                and not it.except_states.intersection(model.chain(leaf))
+                and it.target not in model.chain(leaf)]
+        if not live:
+            out.append(_finding("L010", it.origin, f"interrupt {it.index} (to '{it.target}') "
+                                "can never fire: every reachable state is in its 'except' list "
+                                "or inside its target", "shorten its 'except' list or remove it"))
+    return out
+
+
+def _guards(mission: ir.Mission) -> Iterable[ir.Guard]:
+    for t in mission.transitions():
+        if t.guard is not None:
+            yield t.guard
+    for i in mission.interrupts:
+        if i.guard is not None:
+            yield i.guard
+
+
+def _short_holds(mission: ir.Mission) -> list[Diagnostic]:
+    tick = 1.0 / mission.rate_hz
+    return [_finding("L011", g.origin, f"'{g.text}': the 'for' duration {g.hold_s:g} s is "
+                     f"shorter than one tick ({tick:g} s at {mission.rate_hz:g} Hz), so it "
+                     "holds after a single tick", f"write at least {tick:g} s, or drop 'for'")
+            for g in _guards(mission) if g.hold_s is not None and 0.0 < g.hold_s < tick - 1e-12]
+
+
+def _bare_numbers(mission: ir.Mission, signals: SignalCatalogue) -> list[Diagnostic]:
+    out = []
+    for g in _guards(mission):
+        try:
+            parsed = parse_guard(g.text)
+        except GuardError:  # the compiler parsed it; a guard it could not is not here
+            continue
+        for node in _walk(parsed.expr):
+            if not isinstance(node, Compare):
+                continue
+            for a, b in ((node.left, node.right), (node.right, node.left)):
+                if isinstance(a, Name) and isinstance(b, Number) and not b.has_unit:
+                    spec = signals.get(a.name)
+                    if spec is not None and spec.type.is_numeric and \
+                            not spec.dim.is_dimensionless():
+                        out.append(_finding(
+                            "L012", g.origin, f"'{g.text}': the bare number {b.text} is taken "
+                            f"in {spec.unit}, the unit of '{a.name}'",
+                            f"write the unit: '{b.text} {spec.unit}'"))
+    return out
+
+
+def _walk(node: object) -> Iterator[object]:
+    yield node
+    for attr in ("left", "right", "operand"):
+        child = getattr(node, attr, None)
+        if child is not None:
+            yield from _walk(child)
+    for child in getattr(node, "args", ()) or ():
+        yield from _walk(child)
+
+
+def _can_block(mission: ir.Mission) -> dict[str, bool]:
+    from missionlang.registry import behaviors
+
+    registry = behaviors()
+    out = {}
+    for state in mission.states.values():
+        if state.behavior is None:
+            continue
+        try:
+            out[state.name] = bool(registry.get(state.behavior).blocks(state.params))
+        except Exception:  # a broken plugin: the compiler has reported it
+            continue
+    return out
+
+
+def _catalogue(mission: ir.Mission) -> SignalCatalogue:
+    from missionlang.registry import behaviors
+    from missionlang.signals import SignalSpec, SignalType
+
+    catalogue = STANDARD_SIGNALS
+    registry = behaviors()
+    for name in sorted({s.behavior for s in mission.states.values() if s.behavior}):
+        try:
+            publishes = registry.get(name).publishes
+        except Exception:  # a broken plugin: the compiler has reported it
+            continue
+        if publishes:
+            try:
+                catalogue = catalogue.merge(SignalCatalogue(publishes))
+            except ValueError:
+                continue
+    if mission.variables:
+        catalogue = catalogue.merge(SignalCatalogue(
+            SignalSpec(f"var.{v.name}", SignalType.BOOL if isinstance(v.value, bool)
+                       else SignalType.FLOAT, v.unit) for v in mission.variables.values()))
+    return catalogue
+
+
+# ---------------------------------------------------------------------------- suppression
+def suppressed(findings: Sequence[Diagnostic]) -> list[Diagnostic]:
+    """``findings`` without those whose source line carries
+    ``# missionlang: disable=CODE[,CODE...]`` for their code."""
+    lines: dict[str, list[str]] = {}
+    out = []
+    for d in findings:
+        if d.file not in lines:
+            try:
+                lines[d.file] = Path(d.file).read_text(encoding="utf-8").splitlines()
+            except OSError:
+                lines[d.file] = []
+        text = lines[d.file][d.line - 1] if 0 < d.line <= len(lines[d.file]) else ""
+        m = _DISABLE.search(text)
+        if m and d.code in {c.strip() for c in m.group(1).split(",")}:
+            continue
+        out.append(d)
+    return out
+
+
+# ---------------------------------------------------------------------------- SARIF
+def render_sarif(findings: Sequence[Diagnostic], version: str) -> str:
+    """A SARIF 2.1.0 log of ``findings`` (one run of missionlang lint)."""
+    level = {Severity.ERROR: "error", Severity.WARNING: "warning", Severity.NOTE: "note"}
+    rules = [{"id": r.code, "name": r.title.replace(" ", "_").replace("'", ""),
+              "shortDescription": {"text": r.title},
+              "helpUri": f"{DOCS_URL}#{r.code.lower()}",
+              "defaultConfiguration": {"level": level[r.severity]}} for r in RULES.values()]
+    index = {code: i for i, code in enumerate(RULES)}
+    results = []
+    for d in findings:
+        message = d.message + (f" (hint: {d.hint})" if d.hint else "")
+        result: dict[str, object] = {
+            "ruleId": d.code, "level": level[d.severity], "message": {"text": message},
+            "locations": [{"physicalLocation": {
+                "artifactLocation": {"uri": Path(d.file).as_posix()},
+                "region": {"startLine": max(1, d.line), "startColumn": max(1, d.column)}}}]}
+        if d.code in index:
+            result["ruleIndex"] = index[d.code]
+        results.append(result)
+    log = {
+        "$schema": "https://json.schemastore.org/sarif-2.1.0.json",
+        "version": "2.1.0",
+        "runs": [{"tool": {"driver": {"name": "missionlang", "version": version,
+                                      "rules": rules}},
+                  "results": results}],
+    }
+    return json.dumps(log, indent=2)

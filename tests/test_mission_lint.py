@@ -1,0 +1,121 @@
+"""The mission linter (docs/lint-rules.md): every rule fires on its failing example and not on
+its passing one (both read from the rules page), counter-example paths, suppression, --strict,
+the output formats (SARIF validated against the 2.1.0 schema), and every shipped mission lints
+clean."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import jsonschema
+import pytest
+from typer.testing import CliRunner
+
+from missionlang.cli.app import app
+from missionlang.compiler import compile_text
+from missionlang.lint import RULES, lint_mission
+
+REPO = Path(__file__).resolve().parents[1]
+RULES_PAGE = REPO / "docs" / "lint-rules.md"
+_BLOCK = re.compile(r"^## (L\d{3})$|^```yaml (fails|passes)\n(.*?)^```$", re.M | re.S)
+
+
+def _examples() -> list[tuple[str, str, str]]:
+    out = []
+    code = ""
+    for m in _BLOCK.finditer(RULES_PAGE.read_text(encoding="utf-8")):
+        if m.group(1):
+            code = m.group(1)
+        else:
+            out.append((code, m.group(2), m.group(3)))
+    return out
+
+
+EXAMPLES = _examples()
+
+
+def _codes(text: str) -> list[str]:
+    result = compile_text(text, name="example.yaml")
+    assert result.ok and result.mission is not None, result.diagnostics
+    return [d.code for d in lint_mission(result.mission)]
+
+
+def test_every_rule_has_a_failing_and_a_passing_example() -> None:
+    kinds = {(code, kind) for code, kind, _ in EXAMPLES}
+    assert kinds == {(code, kind) for code in RULES for kind in ("fails", "passes")}
+
+
+@pytest.mark.parametrize(("code", "kind", "text"), EXAMPLES,
+                         ids=[f"{c}-{k}" for c, k, _ in EXAMPLES])
+def test_rule_example(code: str, kind: str, text: str) -> None:
+    codes = _codes(text)
+    if kind == "fails":
+        assert code in codes
+    else:
+        assert code not in codes, codes
+
+
+def test_findings_carry_a_path_from_the_initial_state() -> None:
+    text = dict(((c, k), t) for c, k, t in EXAMPLES)[("L002", "fails")]
+    result = compile_text(text, name="example.yaml")
+    assert result.mission is not None
+    (finding,) = [d for d in lint_mission(result.mission) if d.code == "L002"]
+    assert "state 'stuck' has no way out (path: a → stuck)" in finding.message
+    assert finding.line == 9  # where the state 'stuck' is written
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "m.yaml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_cli_exit_codes_strict_and_suppression(tmp_path: Path) -> None:
+    runner = CliRunner()
+    warn_only = dict(((c, k), t) for c, k, t in EXAMPLES)[("L009", "fails")]
+    path = _write(tmp_path, warn_only)
+    result = runner.invoke(app, ["lint", str(path)])
+    assert result.exit_code == 0 and "L009: warning: event 'stop' is never used" in \
+        result.output
+    assert "0 errors, 1 warning in 1 file" in result.output
+    assert runner.invoke(app, ["lint", str(path), "--strict"]).exit_code == 1
+    suppressed = warn_only.replace("events: {go: start, stop: never used}",
+                                   "events: {go: start, stop: never used}  "
+                                   "# missionlang: disable=L009")
+    path.write_text(suppressed, encoding="utf-8")
+    result = runner.invoke(app, ["lint", str(path), "--strict"])
+    assert result.exit_code == 0 and "lint clean" in result.output
+    error = dict(((c, k), t) for c, k, t in EXAMPLES)[("L002", "fails")]
+    path.write_text(error, encoding="utf-8")
+    assert runner.invoke(app, ["lint", str(path)]).exit_code == 1
+
+
+def test_a_mission_that_does_not_compile_reports_like_validate(tmp_path: Path) -> None:
+    path = _write(tmp_path, "missionlang: 1\nname: x\ninitial: nowhere\nstates:\n  a: {}\n")
+    result = CliRunner().invoke(app, ["lint", str(path)])
+    assert result.exit_code == 1 and "ML300" in result.output
+    assert "Traceback" not in result.output
+
+
+def test_formats_json_github_and_sarif_validates(tmp_path: Path) -> None:
+    runner = CliRunner()
+    path = _write(tmp_path, dict(((c, k), t) for c, k, t in EXAMPLES)[("L005", "fails")])
+    data = json.loads(runner.invoke(app, ["lint", str(path), "-f", "json"]).output)
+    assert [d["code"] for d in data] == ["L005"] and data[0]["severity"] == "warning"
+    github = runner.invoke(app, ["lint", str(path), "-f", "github"]).output
+    assert github.startswith("::warning file=") and "title=L005" in github
+    sarif = json.loads(runner.invoke(app, ["lint", str(path), "-f", "sarif"]).output)
+    schema = json.loads((REPO / "tests" / "fixtures" / "sarif-schema-2.1.0.json")
+                        .read_text(encoding="utf-8"))
+    jsonschema.Draft4Validator(schema).validate(sarif)
+    (result,) = sarif["runs"][0]["results"]
+    assert result["ruleId"] == "L005" and result["level"] == "warning"
+    rules = sarif["runs"][0]["tool"]["driver"]["rules"]
+    assert rules[result["ruleIndex"]]["id"] == "L005"
+
+
+def test_every_shipped_mission_lints_clean() -> None:
+    result = CliRunner().invoke(app, ["lint", str(REPO / "missions"), "--strict"])
+    assert result.exit_code == 0, result.output
