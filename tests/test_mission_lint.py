@@ -119,3 +119,18 @@ def test_formats_json_github_and_sarif_validates(tmp_path: Path) -> None:
 def test_every_shipped_mission_lints_clean() -> None:
     result = CliRunner().invoke(app, ["lint", str(REPO / "missions"), "--strict"])
     assert result.exit_code == 0, result.output
+
+
+def test_pre_commit_hooks_run_the_two_commands() -> None:
+    import yaml
+
+    hooks = yaml.safe_load((REPO / ".pre-commit-hooks.yaml").read_text(encoding="utf-8"))
+    by_id = {h["id"]: h for h in hooks}
+    assert set(by_id) == {"missionlang-validate", "missionlang-lint"}
+    for hook in hooks:
+        assert {"id", "name", "entry", "language", "files"} <= set(hook)
+        assert re.search(hook["files"], "missions/pick_place.yaml")
+        assert not re.search(hook["files"], ".github/workflows/ci.yaml")
+        args = hook["entry"].split()[1:]  # what pre-commit runs, on the shipped missions
+        result = CliRunner().invoke(app, [*args, str(REPO / "missions" / "preflight.yaml")])
+        assert result.exit_code == 0, result.output
