@@ -193,3 +193,20 @@ def test_a_fault_the_adapter_cannot_inject_is_a_clear_cli_error(
     assert result.exit_code == 1
     assert "adapter 'kinematic' cannot inject the fault 'imu_nan'" in result.output
     assert "Traceback" not in result.output
+
+
+def test_coverage_reports_recovery_edges_first(tmp_path: Path) -> None:
+    repo_scenarios = Path(__file__).resolve().parents[1] / "scenarios"
+    result = CliRunner().invoke(app, ["test", str(repo_scenarios), "--coverage"])
+    assert result.exit_code == 0, result.output
+    report = result.output[result.output.index("coverage of preflight"):].splitlines()
+    assert "recovery edges 1/2, all edges 9/15" in report[0]
+    assert "recovery" in report[1] and "recovery" in report[2]  # recovery edges first
+    assert report[1].strip().startswith("NEVER")  # the cancel interrupt: no scenario sends it
+    as_json = CliRunner().invoke(app, ["test", str(repo_scenarios), "--coverage", "-f", "json"])
+    data = json.loads(as_json.output)
+    (cover,) = data["coverage"]
+    assert (cover["recovery_edges_covered"], cover["recovery_edges"]) == (1, 2)
+    taken = {e["id"]: e["count"] for e in cover["edges_detail"]}
+    assert taken["checks#2"] == 3 and taken["interrupt#0"] == 0
+    assert len(data["scenarios"]) == 3

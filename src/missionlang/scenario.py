@@ -100,6 +100,7 @@ class ScenarioResult:
     outcome: str = "running"
     trace: list[tuple[float, str, str, str]] = field(default_factory=list)
     expectations: int = 0
+    fired: list[str] = field(default_factory=list)  # transition ids, for coverage
 
 
 # ---------------------------------------------------------------------------------- loading
@@ -319,6 +320,7 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     entered: dict[str, list[float]] = {}
     bounds: dict[int, tuple[float, float]] = {}
     trace: list[tuple[float, str, str, str]] = []
+    fired: list[str] = []
     # Signal values over the adapter's: the scenario's baseline, then timeline overrides (an
     # override that ends gives the signal back to the baseline, or to the adapter).
     base: dict[str, Any] = dict(scenario.signals)
@@ -334,6 +336,7 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
         before: frozenset[str] = frozenset()
         before = _record_entries(result.active, before, 0.0, entered)
         trace.extend((0.0, tr.source, tr.target, tr.trigger) for tr in result.transitions)
+        fired.extend(tr.transition for tr in result.transitions)
         finished = result.finished
         while finished is None and t < scenario.until_s - 1e-9:
             k += 1
@@ -355,6 +358,7 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
             adapter.command(t, result.commands)
             if result.transitions:
                 trace.extend((t, tr.source, tr.target, tr.trigger) for tr in result.transitions)
+                fired.extend(tr.transition for tr in result.transitions)
                 before = _record_entries(result.active, before, t, entered)
             finished = result.finished
         interp.stop(t)
@@ -364,7 +368,7 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     out = ScenarioResult(scenario.name, scenario.file, True, sim_time_s=t,
                          wall_time_s=time.perf_counter() - started, ticks=k,
                          final_state=interp.leaf, outcome=outcome, trace=trace,
-                         expectations=len(scenario.expect))
+                         expectations=len(scenario.expect), fired=fired)
     for i, e in enumerate(scenario.expect):
         problem = _judge(e, i, entered, bounds, out)
         if problem:

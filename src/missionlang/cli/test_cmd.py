@@ -26,6 +26,9 @@ def register(app: typer.Typer) -> None:
         output: Annotated[Path | None, typer.Option("--output", "-o",
                                                     help="Write the report to a file.")
                           ] = None,
+        coverage: Annotated[bool, typer.Option(
+            "--coverage", help="Report which transitions the scenarios ran, per mission, "
+                               "recovery edges first.")] = False,
     ) -> None:
         """Run scenario tests: a mission, injected events and signals, expectations."""
         import json
@@ -34,8 +37,11 @@ def register(app: typer.Typer) -> None:
         from missionlang.diagnostics import render_text
         from missionlang.scenario import junit_xml, load_scenario, result_json, run_scenario
 
+        from missionlang.coverage import Coverage
+
         files = yaml_files(existing_paths(paths))
         results = []
+        covers: dict[str, Coverage] = {}
         bad = 0
         for f in files:
             scenario, problems = load_scenario(f)
@@ -45,13 +51,21 @@ def register(app: typer.Typer) -> None:
                 continue
             try:
                 results.append(run_scenario(scenario))
+                if coverage:
+                    key = scenario.mission.file
+                    if key not in covers:
+                        covers[key] = Coverage(scenario.mission)
+                    covers[key].record(results[-1].fired)
             except AdapterError as exc:  # e.g. a fault the scenario's adapter cannot inject
                 bad += 1
                 hint = f"\n    hint: {exc.hint}" if exc.hint else ""
                 typer.echo(f"{scenario.file}: error: {exc.message}{hint}", err=True)
         failed = sum(not r.passed for r in results)
         if fmt is Format.json:
-            report = json.dumps([result_json(r) for r in results], indent=2)
+            data: object = [result_json(r) for r in results]
+            if coverage:
+                data = {"scenarios": data, "coverage": [c.to_json() for c in covers.values()]}
+            report = json.dumps(data, indent=2)
         elif fmt is Format.junit:
             report = junit_xml(results)
         else:
@@ -64,6 +78,7 @@ def register(app: typer.Typer) -> None:
                 lines.extend(f"    {failure}" for failure in r.failures)
             lines.append(f"{len(results) - failed} passed, {failed} failed"
                          + (f", {bad} could not be loaded" if bad else ""))
+            lines.extend(c.text() for c in covers.values())
             report = "\n".join(lines)
         if output is not None:
             output.write_text(report + "\n", encoding="utf-8")
