@@ -34,10 +34,9 @@ def register(app: typer.Typer) -> None:
         import json
 
         from missionlang.adapters.base import AdapterError
+        from missionlang.coverage import Coverage
         from missionlang.diagnostics import render_text
         from missionlang.scenario import junit_xml, load_scenario, result_json, run_scenario
-
-        from missionlang.coverage import Coverage
 
         files = yaml_files(existing_paths(paths))
         results = []
