@@ -710,6 +710,30 @@ def test_s21_variables_are_signals_set_and_cleared_by_actions(
     assert run.leaf == "a"  # count stays 2: clear named only the other two
 
 
+def test_s21_set_values_may_be_expressions_evaluated_in_order(
+        registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    variables: {count: 0, height: 1 m, high: false}
+    initial: a
+    states:
+      a:
+        transitions:
+          - event: go
+            to: a
+            do: [{set: {count: "var.count + 1", height: "var.height + 50 cm",
+                        high: "pose.z > var.height"}}]
+          - when: var.count >= 3
+            to: done
+      done: {final: success}
+    """, registry, **{"pose.z": 1.7})
+    run.tick("go")
+    assert run.interp._published == {"var.count": 1.0, "var.height": 1.5, "var.high": True}
+    run.tick("go")  # height is 2 m when high is evaluated: in the order written
+    assert run.interp._published["var.high"] is False
+    run.tick("go")
+    assert run.leaf == "done"
+
+
 def test_s22_action_commands_go_out_once_behind_the_behaviors(
         registry: Registry[type[Behavior]]) -> None:
     run = Run("""
@@ -756,6 +780,11 @@ def test_variable_and_action_mistakes_are_diagnosed(registry: Registry[type[Beha
     assert codes(base.replace("ACTION", "{clear: [lift, nope]}")) == [
         ("ML317", "no variable 'nope'")]
     assert codes(base.replace("ACTION", "{estimator: {thrust_gain: melt}}"))[0][0] == "ML315"
+    assert codes(base.replace("ACTION", '{set: {lift: "var.lift + 1 s"}}'))[0][0] == "ML402"
+    assert codes(base.replace("ACTION", '{set: {carrying: "pose.z"}}')) == [
+        ("ML317", "variable 'carrying' is true or false; 'pose.z' is a number")]
+    assert codes(base.replace("ACTION", '{set: {lift: "not var.carrying"}}')) == [
+        ("ML317", "variable 'lift' is a length (m); 'not var.carrying' is true or false")]
     assert codes(base.replace("20 cm", "20 parsecs").replace("ACTION", "release"))[0][0] \
         == "ML306"
 

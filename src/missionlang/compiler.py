@@ -23,7 +23,7 @@ from missionlang import ir
 from missionlang.actions import ActionSpec, actions
 from missionlang.behavior import UNIT_KEYWORD, Behavior, outcomes_of
 from missionlang.diagnostics import Diagnostic, JsonPath, Severity, suggestion_hint
-from missionlang.guards import GuardError, check_guard, parse_guard
+from missionlang.guards import CheckedValue, GuardError, check_guard, check_value, parse_guard
 from missionlang.loader import SourceMap, load_file, load_text
 from missionlang.registry import PluginLoadError, Registry, UnknownPlugin, behaviors
 from missionlang.schema import ValueChecker, validate_data
@@ -44,6 +44,16 @@ RETRY_KEYS = frozenset({"max", "then"})
 PARAM_LONG_KEYS = frozenset({"default", "unit", "min", "max", "description"})
 FINAL_KINDS = frozenset(k.value for k in ir.FinalKind)
 _REQUIRED_KEYS = ("missionlang", "name", "initial", "states")
+def _is_expression(text: str) -> bool:
+    """Whether a ``set`` value is an expression rather than a quantity: it names a signal or
+    variable, a param, or uses an operator (``var.count + 1``, ``pose.z``, ``not var.on``)."""
+    try:
+        parse_quantity(text)
+    except UnitError:
+        return True
+    return False
+
+
 _GUARD_PARAM = re.compile(r"\$([A-Za-z_][A-Za-z0-9_]*)")
 ROOT_ONLY_KEYS = ("interrupts", "safe_state", "rate", "adapter", "world")
 
@@ -1159,18 +1169,51 @@ class _Compiler:
             if action != "set":
                 continue
             raw, dim = arg[name], self.variable_dims[name]
+            if isinstance(raw, str) and _is_expression(raw):
+                value = self.value_expression(unit, raw, name, dim, key_path)
+                if value is None:
+                    ok = False
+                else:
+                    arg[name] = value
+                continue
             if dim is None:
                 if not isinstance(raw, bool):
                     self.problems.add(unit, key_path, "ML317", f"variable '{name}' is true or "
                                       f"false, got {_type_words(raw)}")
                     ok = False
                 continue
-            value = self.quantity(unit, raw, dim, key_path)
-            if value is None:
+            number = self.quantity(unit, raw, dim, key_path)
+            if number is None:
                 ok = False
             else:
-                arg[name] = value
+                arg[name] = number
         return ok
+
+    def value_expression(self, unit: _Unit, text: str, name: str, dim: Dim | None,
+                         path: JsonPath) -> CheckedValue | None:
+        """A ``set`` value written as an expression (``var.count + 1``), type- and
+        unit-checked against the variable it sets."""
+        params = {k: v.for_guard() for k, v in unit.params.items()}
+        self.params_used.update((unit.display, m) for m in _GUARD_PARAM.findall(text))
+        checked, errors = check_value(text, signals=self.catalogue, params=params)
+        column = self.text_column(unit, path, text)
+        for err in errors:
+            self.guard_problem(unit, path, err, column)
+        if checked is None:
+            return None
+        if dim is None and not checked.is_bool:
+            self.problems.add(unit, path, "ML317", f"variable '{name}' is true or false; "
+                              f"'{text}' is a number")
+            return None
+        if dim is not None and (checked.is_bool or (checked.dim is not None
+                                                    and checked.dim != dim)):
+            what = "true or false" if checked.is_bool else describe(checked.dim, article=True,
+                                                                      unit=True)
+            self.problems.add(unit, path, "ML317", f"variable '{name}' is "
+                              f"{describe(dim, article=True, unit=True)}; '{text}' is {what}")
+            return None
+        self.signals_used.update(checked.signals_used)
+        return checked
 
 
 class _MissingType:

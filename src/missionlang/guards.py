@@ -34,7 +34,9 @@ __all__ = [
     "Boolean",
     "Call",
     "CheckedGuard",
+    "CheckedValue",
     "Compare",
+    "check_value",
     "Expr",
     "Guard",
     "GuardEnv",
@@ -1344,3 +1346,50 @@ def check_guard(
         ),
         [],
     )
+
+
+@dataclass(frozen=True, slots=True)
+class CheckedValue:
+    """A value expression ready to run (the ``set`` action's ``var.n + 1``): ``evaluate(env)``
+    gives its value now; ``is_bool`` tells a condition from a number, ``dim`` is the number's
+    dimension (None when it is a bare number that takes any)."""
+
+    text: str
+    is_bool: bool
+    dim: Dim | None
+    signals_used: frozenset[str]
+    evaluate: Callable[[Any], Any] = field(repr=False, compare=False)
+
+
+def check_value(
+    text: str,
+    *,
+    signals: SignalCatalogue,
+    params: Mapping[str, Quantity | bool | float] | None = None,
+) -> tuple[CheckedValue | None, list[GuardError]]:
+    """Parse, type-check and compile an expression in the guard language that gives a value
+    (a number with a unit, or true/false) instead of a condition; no ``for``."""
+    try:
+        parsed = parse_guard(text)
+    except GuardError as error:
+        return None, [error]
+    checker = _Checker(signals, params if params is not None else {}, None)
+    if parsed.hold is not None:
+        checker.error(FORBIDDEN, "a value has no 'for' duration", parsed.hold,
+                      "write the expression alone, e.g. 'var.count + 1'")
+    typed = checker.check(parsed.expr)
+    errors = sorted(checker.errors, key=lambda error: error.offset)
+    if errors:
+        return None, errors
+    root = typed.fn
+
+    def evaluate(env: Any) -> Any:
+        try:
+            return root(env)
+        except ZeroDivisionError:
+            raise GuardRuntimeError(f"division by zero in '{text}'") from None
+        except (TypeError, ArithmeticError) as error:
+            raise GuardRuntimeError(f"cannot evaluate '{text}': {error}") from error
+
+    return CheckedValue(text, typed.kind == _BOOL, None if typed.flexible else typed.dim,
+                        frozenset(checker.signals_used), evaluate), []

@@ -23,6 +23,7 @@ from typing import Any, NamedTuple
 
 from missionlang import ir
 from missionlang.behavior import Behavior, Status, StepResult, StopReason
+from missionlang.guards import CheckedValue
 from missionlang.registry import Registry, behaviors
 
 MAX_CHAIN = 32  # transitions in one tick before the mission is declared to be looping
@@ -680,6 +681,12 @@ class Interpreter:
                 self._emitted.append(str(action.args))
             elif name == "set":
                 for var, value in action.args.items():
+                    if isinstance(value, CheckedValue):  # an expression: its value now
+                        try:
+                            value = value.evaluate(self._env)
+                        except Exception as exc:
+                            self._fault(t, state, "action", f"set {var}: {exc}")
+                            continue
                     self._set_variable(var, value)
             elif name == "clear":
                 for var in ((action.args,) if isinstance(action.args, str) else action.args):
