@@ -89,11 +89,22 @@ _ESTIMATES = {
 }
 
 
+#: The tracking errors a flight publishes every tick: the reference now less the measured
+#: state (the campaign's mean absolute errors, as the paper's Table I reports them).
+_TRACKING = {
+    "flight.error.x": ("m", "tracking error of the flight's reference: reference x less pose.x"),
+    "flight.error.y": ("m", "tracking error: reference y less pose.y"),
+    "flight.error.z": ("m", "tracking error: reference z less pose.z"),
+    "flight.error.yaw": ("rad", "tracking error: reference yaw less pose.yaw, wrapped to ±π"),
+    "flight.error.speed": ("m/s", "magnitude of the reference velocity less the velocity"),
+}
+
+
 def flight_publishes(behavior: str) -> tuple[SignalSpec, ...]:
-    """The estimate signals, as ``behavior`` declares them (every flight behavior publishes
-    the same names; the latest value wins)."""
+    """The estimate and tracking-error signals, as ``behavior`` declares them (every flight
+    behavior publishes the same names; the latest value wins)."""
     return tuple(SignalSpec(name, SignalType.FLOAT, unit, doc, source=f"behavior:{behavior}")
-                 for name, (unit, doc) in _ESTIMATES.items())
+                 for name, (unit, doc) in (*_ESTIMATES.items(), *_TRACKING.items()))
 
 
 #: The signals every flight behavior reads (SI values); the ``flight.`` ones are absent until
@@ -286,6 +297,8 @@ class ReferenceFlight:
         self._last: tuple[float, float, float, float] | None = None  # t, roll, pitch, yaw
         self._last_t: float | None = None
         self.error_m = 0.0  # distance from the reference at the last command
+        # reference less measurement at the last command: x, y, z (m), yaw (rad), speed (m/s)
+        self._errors: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
 
     def begin(self, t: float, trajectory: ReferenceTrajectory, controller: str,
               signals: Mapping[str, Any]) -> None:
@@ -301,6 +314,7 @@ class ReferenceFlight:
         self._last = None
         self._last_t = None
         self.error_m = 0.0
+        self._errors = (0.0, 0.0, 0.0, 0.0, 0.0)
         if controller == "mpc":
             if self._mpc is None:
                 from missionlang.control.mpc import MPCConfig, MPCController
@@ -324,9 +338,13 @@ class ReferenceFlight:
         return self._trajectory
 
     def estimates(self) -> dict[str, float]:
-        """The values of the ``flight.`` signals now, for ``StepResult.signals``."""
+        """The values of the ``flight.`` signals now (the estimates, and the tracking errors of
+        the last command), for ``StepResult.signals``."""
+        ex, ey, ez, eyaw, espeed = self._errors
         return {"flight.disturbance.x": self._disturbance[0],
-                "flight.disturbance.y": self._disturbance[1]}
+                "flight.disturbance.y": self._disturbance[1],
+                "flight.error.x": ex, "flight.error.y": ey, "flight.error.z": ez,
+                "flight.error.yaw": eyaw, "flight.error.speed": espeed}
 
     def judge(self, t: float, signals: Mapping[str, Any], leg: Leg) -> str | None:
         """``reached`` when the reference has ended and the vehicle is within tolerance of its
@@ -355,6 +373,10 @@ class ReferenceFlight:
         state = vehicle_state(signals, self._rates(t, signals))
         error = [float(p[i]) - state.position_m[i] for i in range(3)]
         self.error_m = math.sqrt(sum(e * e for e in error))
+        dv = [float(v[i]) - state.velocity_m_s[i] for i in range(3)]
+        self._errors = (error[0], error[1], error[2],
+                        math.remainder(float(p[3]) - state.yaw_rad, 2.0 * math.pi),
+                        math.sqrt(dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2]))
         self._integrate(error, dt)
         d = self._disturbance
         if self._kind == "mpc":

@@ -63,10 +63,12 @@ def test_declarations() -> None:
     assert set(outcomes_of(Goto)) == set(outcomes_of(Waypoints)) == {"reached", "diverged",
                                                                       "error"}
     assert Hover.can_block and not any(c.can_block for c in FLIGHT if c is not Hover)
+    assert Hover.blocks({}) and not Hover.blocks({"duration": 2.0})
     assert {"autopilot.sdk_mode", "autopilot.armed"} <= set(Takeoff.reads) & set(Land.reads)
     for cls in (Takeoff, Land, Hover, Goto, Waypoints):
-        assert {s.name for s in cls.publishes} == {"flight.disturbance.x",
-                                                   "flight.disturbance.y"}
+        assert {s.name for s in cls.publishes} == {
+            "flight.disturbance.x", "flight.disturbance.y", "flight.error.x", "flight.error.y",
+            "flight.error.z", "flight.error.yaw", "flight.error.speed"}
 
 
 # ---------------------------------------------------------------------- in the sim
@@ -351,3 +353,26 @@ def test_the_estimates_pass_from_one_flight_behavior_to_the_next() -> None:
     fresh = Hover()
     fresh.start(alone, _defaults(Hover), k / 50.0)
     assert fresh.step(alone, k / 50.0).signals["flight.disturbance.x"] == 0.0
+
+
+def test_flights_publish_their_tracking_errors() -> None:
+    """The campaign's Table I errors come from flight.error.*: reference less measurement."""
+    from missionlang.compiler import compile_file
+    from missionlang.runner import run_mission
+
+    mission = compile_file(REPO / "missions" / "hover_land.yaml").mission
+    assert mission is not None
+    samples: list[tuple[str, dict[str, float]]] = []
+
+    def on_tick(t: float, state: str, signals: Any) -> None:
+        samples.append((state, {k: v for k, v in signals.items() if k.startswith("flight.error")}))
+
+    summary = run_mission(mission, SimAdapter(seed=3), on_tick=on_tick)
+    assert summary.outcome.value == "success"
+    hovering = [s for state, s in samples if state == "hovering"]
+    assert hovering and all(set(s) == {"flight.error.x", "flight.error.y", "flight.error.z",
+                                       "flight.error.yaw", "flight.error.speed"}
+                            for s in hovering)
+    assert max(abs(s["flight.error.z"]) for s in hovering) < 0.1  # it holds the hover
+    climbing = [s for state, s in samples if state == "taking_off"]
+    assert max(s.get("flight.error.speed", 0.0) for s in climbing) > 0.0

@@ -209,6 +209,12 @@ class Interpreter:
     def finished(self) -> ir.FinalKind | None:
         return self._finished
 
+    @property
+    def signal_table(self) -> Mapping[str, Any]:
+        """The table guards and behaviors read this tick: the observations, the behaviors'
+        published signals and the variables (read-only)."""
+        return MappingProxyType(self._env.signals)
+
     def time_in_state(self, state: str, t: float) -> float:
         return t - self._entered[state]
 

@@ -393,7 +393,9 @@ def run_mission(
     ``events_script`` and ``interactive_source`` deliver external events; ``log_path`` writes a
     run log; ``telemetry_hz`` (0: none) is the rate of its telemetry records; ``status`` is
     called after every tick with the time and the innermost active state; ``on_tick`` likewise,
-    with the tick's signal table as well (the CLI's ``--video`` and ``--plot`` recorders).
+    with the interpreter's signal table of the tick as well (observations, estimates, the
+    behaviors' published signals and the variables: the ``--video`` and ``--plot`` recorders,
+    the campaign's metrics).
     """
     clock = clock or make_clock(mission.rate_hz, realtime=realtime)
     reg = registry or behaviors()
@@ -471,8 +473,8 @@ def run_mission(
                         rec.overrun(t, tick_wall_s, period_s)
                     if status is not None:
                         status(t, leaf)
-                    if on_tick is not None:
-                        on_tick(t, leaf, signals)
+                    if on_tick is not None:  # with what behaviors published this tick
+                        on_tick(t, leaf, interp.signal_table)
                     if result.finished is not None:
                         outcome = RunOutcome(result.finished.value)
                         reason = f"reached the final state '{leaf}' ({result.finished.value})"

@@ -9,6 +9,7 @@ import typer
 from missionlang import __version__
 from missionlang.cli import (  # one module per command
     behaviors_cmd,
+    campaign_cmd,
     lint_cmd,
     run_cmd,
     schema_cmd,
@@ -45,6 +46,7 @@ schema_cmd.register(app)
 run_cmd.register(app)
 behaviors_cmd.register(app)
 test_cmd.register(app)
+campaign_cmd.register(app)
 
 
 INTERNAL_ERROR = 3
