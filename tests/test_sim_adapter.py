@@ -17,6 +17,7 @@ from missionlang.adapters.base import INTERPRETER_SIGNALS, AdapterError, Command
 from missionlang.adapters.kinematic import KinematicAdapter
 from missionlang.adapters.sim import (
     ARM_FOLDED_RAD,
+    ARM_FORWARD_RAD,
     ARM_START_RAD,
     COMMANDS,
     LANDED_HEIGHT_M,
@@ -24,6 +25,7 @@ from missionlang.adapters.sim import (
 )
 from missionlang.cli.app import app
 from missionlang.compiler import compile_file
+from missionlang.faults import Fault
 from missionlang.runner import run_mission
 from missionlang.signals import STANDARD_SIGNALS
 from missionlang.sim.depth import fit_plane
@@ -60,7 +62,7 @@ def test_signals_and_capabilities() -> None:
     assert set(a.signals()) == expected
     assert a.capabilities() == COMMANDS == {
         "rpyt", "position_setpoint", "yaw_setpoint", "arm_joint_velocity", "arm_cartesian",
-        "arm_power", "gripper", "motors"}
+        "arm_power", "gripper", "motors", "estimator"}
     obs = a.observe(0.0)
     assert set(obs) == expected
     # The arm starts powered and folded; the gripper touches nothing.
@@ -429,3 +431,45 @@ def test_rendered_camera_mode_agrees_with_the_analytic_one() -> None:
             assert math.dist((d["x"], d["y"], d["z"]), (r["x"], r["y"], r["z"])) < 0.015
     with pytest.raises(AdapterError, match="unknown camera mode 'fisheye'"):
         SimAdapter(camera_mode="fisheye")
+
+
+# ---------------------------------------------------------------------- arm load on the hover
+def test_moving_the_arm_does_not_push_the_hover_off() -> None:
+    """The autopilot's disturbance observer cancels the arm's shifting weight (without it the
+    vehicle drifted tens of centimetres while the arm was bent)."""
+    a = SimAdapter(seed=1, world=CALM)
+    obs = _fly(a, 12.0, {1.0: {"arm_cartesian": [0.05, 0.5]}, 6.0: {"arm_cartesian": [0.4, 0.0]}})
+    assert abs(obs[-1]["arm.joint1"] - obs[0]["arm.joint1"]) > 0.5  # the arm did move
+    assert max(abs(o["pose.x"]) for o in obs) < 0.03
+    assert max(abs(o["pose.z"] - 1.5) for o in obs[round(2 * RATE_HZ):]) < 0.04
+
+
+def test_the_sensor_payload_is_held_forward_in_a_level_hover() -> None:
+    a = SimAdapter(seed=1, world=REPO / "missions" / "worlds" / "wall_sensor.yaml")
+    assert a.payload_body is not None and a.adhesive is not None
+    assert a.gripper.attached_body is a.payload_body
+    obs = _fly(a, 4.0)
+    assert (obs[-1]["arm.joint1"], obs[-1]["arm.joint2"]) == pytest.approx(ARM_FORWARD_RAD,
+                                                                           abs=0.05)
+    assert max(abs(o["pose.x"]) for o in obs) < 0.02
+    assert max(abs(o["pose.pitch"]) for o in obs) < 0.03
+    tip_x = a.payload_body.position.x - a.vehicle.body.position.x
+    assert tip_x == pytest.approx(0.55 + 0.015 + 0.03, abs=0.02)  # at the end of the arm
+
+
+def test_estimator_command_sets_the_mixing_gain_and_resets_the_contact_force() -> None:
+    a = SimAdapter(seed=1, world=CALM)
+    a.schedule_faults([Fault("external_force", 0.5, 3.0, {"x": 5.0})])
+    _fly(a, 2.0)
+    assert a.contact_force.estimate_world_m_s2[0] > 1.0
+    default = a.thrust_gain.mixing_gain
+    a.command(2.0, {"estimator": {"thrust_gain": "freeze", "contact_force": "reset"}})
+    assert a.thrust_gain.mixing_gain == 0.0
+    assert float(np.linalg.norm(a.contact_force.estimate_world_m_s2)) == 0.0
+    a.command(2.0, {"estimator": {"thrust_gain": "pickup"}})
+    assert a.thrust_gain.mixing_gain == a.thrust_gain.config.pickup_mixing_gain
+    a.command(2.0, {"estimator": {"thrust_gain": "default"}})
+    assert a.thrust_gain.mixing_gain == default
+    for bad in ({"thrust_gain": "melt"}, {"contact_force": "keep"}, {}, "freeze"):
+        with pytest.raises(CommandRejected, match="estimator"):
+            a.command(2.0, {"estimator": bad})

@@ -1207,8 +1207,8 @@ class _Compiler:
             return None
         if dim is not None and (checked.is_bool or (checked.dim is not None
                                                     and checked.dim != dim)):
-            what = "true or false" if checked.is_bool else describe(checked.dim, article=True,
-                                                                      unit=True)
+            what = "true or false" if checked.is_bool or checked.dim is None \
+                else describe(checked.dim, article=True, unit=True)
             self.problems.add(unit, path, "ML317", f"variable '{name}' is "
                               f"{describe(dim, article=True, unit=True)}; '{text}' is {what}")
             return None
