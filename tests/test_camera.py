@@ -242,3 +242,165 @@ def test_module_imports_no_cv2_until_rendering() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=60, check=True).stdout
     assert out.strip() == "[]"
+
+
+# ---------------------------------------------------------------------- fast paths
+
+def _reference_detect(cam: AnalyticCamera, t_s: float, markers: list[Marker],
+                      camera_pose: np.ndarray
+                      ) -> tuple[list[tuple[int, np.ndarray, np.ndarray, np.ndarray]], set[int]]:
+    """The analytic camera as first written, one marker and one sight line at a time: the
+    specification its batched ``detect`` must reproduce bit for bit. Returns the detections
+    and the ids that pass the noise-free visibility test."""
+    cfg = cam.noise
+    t_us = int(round(t_s * 1e6))
+    t_c_w = np.eye(4)
+    t_c_w[:3, :3] = camera_pose[:3, :3].T
+    t_c_w[:3, 3] = -camera_pose[:3, :3].T @ camera_pose[:3, 3]
+
+    def corners_k(side: float) -> np.ndarray:
+        h = side / 2.0
+        return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
+
+    def hits(start: np.ndarray, end: np.ndarray, rect: Rectangle) -> float | None:
+        normal = rect.pose[:3, 2]
+        direction = end - start
+        denom = float(normal @ direction)
+        if abs(denom) < 1e-12:
+            return None
+        s = float(normal @ (rect.pose[:3, 3] - start)) / denom
+        if not 0.0 < s < 1.0:
+            return None
+        local = rect.pose[:3, :3].T @ (start + s * direction - rect.pose[:3, 3])
+        if abs(local[0]) > rect.width_m / 2.0 or abs(local[1]) > rect.height_m / 2.0:
+            return None
+        return s * float(np.linalg.norm(direction))
+
+    def visible(marker: Marker) -> bool:
+        t_c_k = t_c_w @ marker.pose
+        distance = float(np.linalg.norm(t_c_k[:3, 3]))
+        if not cfg.min_range_m <= distance <= cfg.max_range_m:
+            return False
+        corners_c = corners_k(marker.side_m) @ t_c_k[:3, :3].T + t_c_k[:3, 3]
+        if np.any(corners_c[:, 2] <= 1e-6):
+            return False
+        pixels = cam.intrinsics.project(corners_c)
+        if not cam.intrinsics.in_image(pixels):
+            return False
+        if np.min(np.linalg.norm(pixels - np.roll(pixels, 1, axis=0), axis=1)) \
+                < cfg.min_side_px:
+            return False
+        if float(t_c_k[:3, 2] @ (-t_c_k[:3, 3] / distance)) < math.cos(cfg.max_view_angle_rad):
+            return False
+        eye = camera_pose[:3, 3]
+        targets = np.vstack([marker.pose[:3, 3], corners_k(marker.side_m)
+                             @ marker.pose[:3, :3].T + marker.pose[:3, 3]])
+        blockers = list(cam.occluders) + [m.paper for m in markers if m is not marker]
+        for target in targets:
+            reach = float(np.linalg.norm(target - eye))
+            for rect in blockers:
+                hit = hits(eye, target, rect)
+                if hit is not None and hit < reach - 1e-3:
+                    return False
+        return True
+
+    out = []
+    visible_ids = {m.marker_id for m in markers if visible(m)}
+    for marker in sorted(markers, key=lambda m: m.marker_id):
+        rng = np.random.default_rng(np.random.SeedSequence([cam.seed, t_us, marker.marker_id]))
+        drop, position_draw, rotation_draw = (rng.random(), rng.standard_normal(3),
+                                              rng.standard_normal(3))
+        if marker.marker_id not in visible_ids or drop < cfg.dropout_probability:
+            continue
+        rotvec = cfg.orientation_noise_rad * rotation_draw
+        angle = float(np.linalg.norm(rotvec))
+        k = rotvec / angle
+        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        noise = np.eye(3) + math.sin(angle) * kx + (1.0 - math.cos(angle)) * (kx @ kx)
+        t_c_k = t_c_w @ marker.pose
+        rotation = noise @ t_c_k[:3, :3]
+        translation = t_c_k[:3, 3] + cfg.position_noise_m * position_draw
+        corners = cam.intrinsics.project(corners_k(marker.side_m) @ rotation.T + translation)
+        out.append((marker.marker_id, rotation, translation, corners))
+    return out, visible_ids
+
+
+def _random_scene(rng: np.random.Generator) -> tuple[list[Marker], list[Rectangle], np.ndarray]:
+    """Markers on a wall-ish cloud in front of a camera, some turned away, some overlapping,
+    and a few boards between: every visibility rule gets exercised."""
+    markers = []
+    for i in range(int(rng.integers(3, 9))):
+        pose = wall_pose([float(rng.uniform(-0.6, 0.6)), float(rng.uniform(-0.6, 0.8)),
+                          float(rng.uniform(0.5, 1.5))], float(rng.uniform(-1.6, 1.6)))
+        markers.append(Marker(i, float(rng.uniform(0.03, 0.2)), pose))
+    boards = [Rectangle(wall_pose([float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-0.8, 0.0)),
+                                   float(rng.uniform(0.6, 1.4))], float(rng.uniform(-0.5, 0.5))),
+                        float(rng.uniform(0.05, 0.3)), float(rng.uniform(0.05, 0.3)))
+              for _ in range(int(rng.integers(0, 3)))]
+    eye = [float(rng.uniform(-0.3, 0.3)), float(rng.uniform(-2.5, -1.2)),
+           float(rng.uniform(0.8, 1.2))]
+    target = [float(rng.uniform(-0.3, 0.3)), 0.0, float(rng.uniform(0.8, 1.2))]
+    return markers, boards, look_at(eye, target)
+
+
+def test_batched_analytic_camera_matches_the_per_marker_reference_bit_for_bit() -> None:
+    rng = np.random.default_rng(2024)
+    compared = seen = 0
+    for trial in range(150):
+        markers, boards, camera_pose = _random_scene(rng)
+        cam = AnalyticCamera(INTR, seed=trial, occluders=boards,
+                             noise=AnalyticNoise(dropout_probability=0.1))
+        t = trial * 0.1
+        expected, visible_ids = _reference_detect(cam, t, markers, camera_pose)
+        got = cam.detect(t, markers, camera_pose)
+        assert [d.marker_id for d in got] == [e[0] for e in expected]
+        for d, (_, rotation, translation, corners) in zip(got, expected, strict=True):
+            assert np.array_equal(d.rotation_c_k, rotation)
+            assert np.array_equal(d.translation_c_k_m, translation)
+            assert np.array_equal(d.corners_px, corners)
+        compared += len(markers)
+        seen += len(got)
+        for m in markers:  # the public one-marker test agrees with the batch
+            assert cam.visible(m, markers, camera_pose) == (m.marker_id in visible_ids)
+    assert 0.2 * compared < seen < 0.9 * compared  # both seen and hidden markers occurred
+
+
+def test_look_at_is_unchanged_by_its_fast_cross_product() -> None:
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        eye = rng.normal(size=3)
+        target = eye + rng.normal(size=3)
+        up = rng.normal(size=3)
+        z = (target - eye) / np.linalg.norm(target - eye)
+        x = np.cross(z, up)
+        x /= np.linalg.norm(x)
+        expected = np.eye(4)
+        expected[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+        expected[:3, 3] = eye
+        assert np.array_equal(look_at(eye, target, up), expected)
+
+
+def test_rendered_detect_searches_only_the_markers_region_and_finds_the_same() -> None:
+    """detect() draws and searches the box around the decodable markers; detect_image() on
+    the full rendered frame finds the same markers at (sub-millimetre) the same poses."""
+    cam = RenderedCamera(INTR, seed=4)
+    markers = [Marker(3, 0.12, wall_pose([-0.25, 0.0, 1.0], 0.3)),
+               Marker(8, 0.10, wall_pose([0.2, 0.1, 1.15], -0.2)),
+               Marker(9, 0.10, wall_pose([0.0, 0.2, 0.9], math.pi))]  # its back to the camera
+    camera_pose = look_at([0.0, -1.2, 1.0], [0.0, 0.0, 1.0])
+    fast = cam.detect(0.3, markers, camera_pose)
+    full = cam.detect_image(cam.render(0.3, markers, camera_pose), markers, 0.3)
+    assert [d.marker_id for d in fast] == [d.marker_id for d in full] == [3, 8]
+    for a, b in zip(fast, full, strict=True):
+        np.testing.assert_allclose(a.corners_px, b.corners_px, atol=0.2)
+        np.testing.assert_allclose(a.translation_c_k_m, b.translation_c_k_m, atol=2e-3)
+    away = look_at([0.0, -1.2, 1.0], [0.0, -2.0, 1.0])
+    assert cam.detect(0.3, markers, away) == []  # nothing in view: no frame drawn at all
+
+
+def test_noise_stream_is_the_seed_sequence_of_the_words() -> None:
+    from missionlang.sim.camera import _stream
+    for words in ((0, 0, 0), (3, 1_500_000, 11), (1, 2**32 + 7, 4)):
+        assert np.array_equal(
+            _stream(*words).standard_normal(7),
+            np.random.default_rng(np.random.SeedSequence(list(words))).standard_normal(7))

@@ -244,3 +244,74 @@ def test_config_and_plate_validation() -> None:
         GripperConfig(pad_radius_m=0.0)
     with pytest.raises(ValueError):
         MatingPlate(pymunk.Body(1.0, 1.0), (0.0, 0.0), 0.0)
+
+
+def _pressed_exact(gripper: MagneticGripper) -> tuple[MatingPlate, float] | None:
+    """The pressed test without the early out or the resting cache: every plate's frame."""
+    tip = gripper.body.local_to_world(gripper.tip_local_m)
+    slop = gripper.config.contact_slop_m
+    reach = gripper.config.pad_radius_m + slop
+    for plate in gripper.plates:
+        along, across = plate.offsets_m(tip)
+        if abs(along) <= plate.width_m / 2 and -slop <= across <= reach:
+            return plate, along
+    return None
+
+
+def test_early_out_and_resting_cache_agree_with_the_exact_test() -> None:
+    """Probe positions all around and on the plates of a resting (asleep) and a moving
+    package: the fast path answers as the plain per-plate test, also after a sleeping
+    package is moved by hand (which wakes it) and falls asleep again elsewhere."""
+    space = pymunk.Space()
+    space.gravity = (0.0, -9.81)
+    space.collision_slop = COLLISION_SLOP_M
+    space.sleep_time_threshold = 0.1
+    floor = pymunk.Segment(space.static_body, (-2.0, 0.0), (2.0, 0.0), 0.0)
+    floor.friction = 0.8
+    space.add(floor)
+    probe = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+    space.add(probe)
+    gripper = MagneticGripper(space, probe, (0.0, 0.0), GripperConfig(
+        attach_failure_probability=1.0))  # never attaches: only the switch is compared
+    packages = []
+    for x in (-0.3, 0.3):
+        body = pymunk.Body(0.15, pymunk.moment_for_box(0.15, PKG_SIZE_M))
+        body.position = (x, PKG_SIZE_M[1] / 2)
+        box = pymunk.Poly.create_box(body, PKG_SIZE_M)
+        box.friction = 0.8
+        space.add(body, box)
+        gripper.add_plate(MatingPlate.on_top(body, PKG_SIZE_M[1], PLATE_WIDTH_M))
+        packages.append(body)
+    probe.position = (0.0, 1.0)
+    for _ in range(400):
+        space.step(DT_S)
+        gripper.update()
+    assert all(b.is_sleeping for b in packages)
+    rng = np.random.default_rng(3)
+    top = PKG_SIZE_M[1] + PAD_RADIUS_M
+    pressed = 0
+
+    def probe_around(x0: float) -> None:
+        nonlocal pressed
+        for _ in range(300):
+            probe.position = (x0 + float(rng.uniform(-0.06, 0.06)),
+                              top + float(rng.uniform(-0.004, 0.006)))
+            space.reindex_shapes_for_body(probe)
+            fast, exact = gripper._pressed_on(), _pressed_exact(gripper)
+            assert (fast is None) == (exact is None)
+            if fast is not None and exact is not None:
+                assert fast[0] is exact[0] and fast[1] == exact[1]
+                pressed += 1
+
+    for body in packages:
+        probe_around(body.position.x)
+    packages[1].position = (0.8, PKG_SIZE_M[1] / 2)  # moved by hand: pymunk wakes it
+    assert not packages[1].is_sleeping
+    probe.position = (0.0, 1.0)
+    for _ in range(400):
+        space.step(DT_S)
+        gripper.update()
+    assert packages[1].is_sleeping  # asleep again, at its new place
+    probe_around(0.8)
+    probe_around(0.3)  # where it was: nothing to press on any more
+    assert pressed > 100

@@ -439,3 +439,66 @@ def test_thrust_gain_estimator_recovers_the_true_gain() -> None:
         estimator.record_command(t, u)
     assert estimator.kt == pytest.approx(v.thrust_gain_m_s2, rel=0.01)
     assert v.thrust_gain_m_s2 < 0.18  # the pack sags under the hover current
+
+
+def test_external_force_hook_acts_as_a_force_at_the_centre_of_mass() -> None:
+    """``external_force`` (e.g. air drag) gets the step index and the velocity at the start of
+    each step, and moves the vehicle as the same force applied by hand at its centre of mass
+    (to rounding: it is added to the thrust in body axes)."""
+    def drag(vx: float, vz: float) -> tuple[float, float]:
+        return 1.5 - 0.3 * vx, -0.7 - 0.3 * vz
+
+    hooked = Vehicle(quiet(start_position_m=(0.0, 5.0)))
+    by_hand = Vehicle(quiet(start_position_m=(0.0, 5.0)))
+    calls: list[tuple[int, float, float]] = []
+
+    def hook(step: int, vx: float, vz: float) -> tuple[float, float]:
+        calls.append((step, vx, vz))
+        return drag(vx, vz)
+
+    hooked.external_force = hook
+    for v in (hooked, by_hand):
+        v.command(cmd(hover_u(v), pitch=0.1))
+    for k in range(1500):
+        if k == 700:
+            for v in (hooked, by_hand):
+                v.disarm()  # the force acts with the motors off too
+        velocity = by_hand.body.velocity
+        by_hand.body.apply_force_at_world_point(drag(velocity.x, velocity.y),
+                                                by_hand.body.position)
+        expected_call = (k, hooked.body.velocity.x, hooked.body.velocity.y)
+        for v in (hooked, by_hand):
+            v.before_physics_step()
+            v.space.step(v.dt_s)
+            v.after_physics_step()
+        assert calls[-1] == expected_call
+    assert len(calls) == 1500
+    assert hooked.position_m == pytest.approx(by_hand.position_m, abs=1e-9)
+    assert hooked.velocity_m_s == pytest.approx(by_hand.velocity_m_s, abs=1e-9)
+    assert hooked.attitude_rad == pytest.approx(by_hand.attitude_rad, abs=1e-9)
+
+
+def test_acceleration_is_the_velocity_change_of_the_last_step() -> None:
+    """The step's velocity change is read when the IMU is (not every step): the same value
+    as the body's velocities around the step."""
+    v = Vehicle(quiet(command_delay_steps=0))
+    v.command(cmd(hover_u(v) * 1.3, pitch=0.15))
+    v.step_to(0.5)
+    before = v.body.velocity
+    v.step_to(0.501)
+    after = v.body.velocity
+    ax, _, az = v.acceleration_m_s2
+    inv_dt = 1.0 / v.dt_s
+    assert (ax, az) == ((after.x - before.x) * inv_dt, (after.y - before.y) * inv_dt)
+    assert v.imu() is v.imu()  # one sample per step
+    v.step_to(0.502)
+    assert v.acceleration_m_s2 != (ax, 0.0, az)
+
+
+def test_noise_stream_is_numpys_default_rng_of_the_words() -> None:
+    import numpy as np
+
+    from missionlang.sim.vehicle import _stream
+    for words in ((0, 1, 0), (7, 1, 123456), (2**32 - 1, 1, 2**32 - 1), (5, 1, 2**32 + 3)):
+        assert np.array_equal(_stream(*words).standard_normal(9),
+                              np.random.default_rng(list(words)).standard_normal(9))

@@ -11,7 +11,8 @@ in position mode, the adapter's own position loop (the paper's acceleration cont
 mission rate), whose command the autopilot receives through its delay.
 
 The vehicle carries an :class:`~missionlang.sim.arm_body.ArmBody` (the world's link lengths,
-masses and mount; it starts hanging straight down, held still) with a
+masses and mount; it starts folded when landed, stretched forward holding the payload with a
+wall, else hanging straight down, held still) with a
 :class:`~missionlang.sim.gripper.MagneticGripper` at its tip (the world's tolerance and attach
 failure probability, seeded from the adapter seed); each package has a
 :class:`~missionlang.sim.gripper.MatingPlate` on its top face. The gripper is updated after
@@ -23,17 +24,21 @@ Until the first command the vehicle holds its start pose with the position loop.
 ``arm_joint_velocity`` ``[q1dot, q2dot]`` (rad/s), ``arm_cartesian`` ``[x, z]`` (an
 end-effector target in the arm frame, driven by a
 :class:`~missionlang.control.arm.CartesianArmController` at the mission rate), ``arm_power``
-(bool); the gripper: ``gripper`` ``"release"``.
+(bool); the gripper: ``gripper`` ``"release"``; ``motors`` (``"arm"``/``"disarm"``) and
+``estimator`` (the thrust-gain mixing and a contact-force reset).
 
-Not simulated yet: the adhesive payload, wind, and the world file's fault probabilities other
-than the attach failure. The physics is planar (x-z); ``pose.y`` stays 0, yaw is the
-autopilot's carried state and does not turn the camera. A bent arm's weight off the vehicle's
-centre pitches it; the autopilot and the position loop have no integral action, so the vehicle
-then drifts (tens of cm) while the arm is bent.
+The vehicle stands on landing gear (a world start at ground level starts landed, disarmed,
+arm folded) or starts in the air, trimmed. The wind's drag and injected pushes go through the
+vehicle's ``external_force`` hook. With a wall in the world, the vehicle starts holding the
+sensor payload, which an :class:`~missionlang.sim.adhesion.AdhesivePayload` sticks to the wall;
+a depth sensor gives the wall's region of interest as ``depth.points``. Every fault kind of
+:mod:`missionlang.faults` is injected (``schedule_faults``), and the world file's marker-loss
+and frame-drop probabilities are drawn per camera frame. The physics is planar (x-z);
+``pose.y`` stays 0, yaw is the autopilot's carried state and does not turn the camera.
 
-Deterministic: fixed physics steps, seeded IMU and camera noise and attach-failure draws,
-no wall clock; the same world,
-seed and commands give identical observations. Imports the adapter interface, the simulation
+Deterministic: fixed physics steps, seeded IMU and camera noise, gusts, drop-outs and
+failure draws, no wall clock; the same world, seed, commands and faults give identical
+observations. Imports the adapter interface, the simulation
 modules, the control and estimation layers; must not import the interpreter, runner or CLI.
 """
 
@@ -105,6 +110,7 @@ COMMANDS: frozenset[str] = frozenset({
     "arm_power",  # true / false: the arm's motors on or off
     "gripper",  # "release": flip the magnet's polarity
     "motors",  # "arm" / "disarm": the autopilot's motors
+    "estimator",  # {thrust_gain: pickup|freeze|default, contact_force: reset}
 })
 CAMERA_MODES = ("analytic", "rendered")
 #: The arm's start pose (mine): hanging straight down under the shoulder, held still by the
@@ -134,19 +140,18 @@ _MARKER_LOSS_S = 1.0  # a random marker loss (world file) lasts this long (mine)
 _DEPTH_RATE_HZ = 5.0  # the depth sensor's frame rate (mine)
 _DEPTH_MAX_POINTS = 200  # depth.points is thinned to at most this many (mine)
 _ROI_WIDTH_M = 0.4  # the region of interest across the wall (along y; mine)
-_RENDERED_MAX_RANGE_M = 5.0  # the candidate pre-filter's range in rendered mode
 _WIND_SEED_SALT = 0x57494E44
 _CAMERA_SEED_SALT = 0x43414D45
 _RPYT_KEYS = ("roll_rad", "pitch_rad", "yaw_rate_rad_s", "thrust_normalised")
 
 # Static geometry the World does not size (mine): a wide ground, shelf boards 2 cm thick,
-# a wall 3 m tall, the table top 4 cm thick.
+# a wall 3 m tall and 20 cm thick, the table top 4 cm thick.
 _GROUND_HALF_WIDTH_M = 50.0
 _BOARD_THICKNESS_M = 0.02
 _TABLE_TOP_THICKNESS_M = 0.04
 _WALL_HEIGHT_M = 3.0
+_WALL_THICKNESS_M = 0.2
 _SURFACE_FRICTION = 0.8
-_CANDIDATE_MARGIN_RAD = math.radians(10.0)
 _SLOT_LABEL_HEIGHT_M = 0.08  # a slot's marker: on a label plate this far above the board
 
 
@@ -212,7 +217,10 @@ def build_space(world: World
     wall_shape: pymunk.Shape | None = None
     if world.wall is not None:
         x = world.wall.x_m
-        wall_shape = pymunk.Segment(static, (x, 0.0), (x, _WALL_HEIGHT_M), 0.0)
+        # A solid slab behind the wall's face (a zero-width segment lets a fast body tunnel).
+        wall_shape = pymunk.Poly(static, [(x, 0.0), (x + _WALL_THICKNESS_M, 0.0),
+                                          (x + _WALL_THICKNESS_M, _WALL_HEIGHT_M),
+                                          (x, _WALL_HEIGHT_M)])
         shapes.append(wall_shape)
     for shape in shapes:
         shape.friction = _SURFACE_FRICTION
@@ -343,6 +351,7 @@ class SimAdapter(Adapter):
         self.wind = WindModel(WindConfig(steady_m_s=(w.wind.x_m_s, w.wind.z_m_s),
                                          gust_std_m_s=w.wind.gust_std_m_s),
                               seed=noise_seed ^ _WIND_SEED_SALT)
+        self.vehicle.external_force = self._air_force
         self.controller = AccelerationController(SIM_CONTROLLER_CONFIG)
         self.thrust_gain = ThrustGainEstimator()
         self.contact_force = ContactForceEstimator()
@@ -358,6 +367,8 @@ class SimAdapter(Adapter):
         self._sent_kt = self.thrust_gain.kt
         if self.landed_at_start:
             self._send(_Rpyt(0.0, 0.0, 0.0, 0.0))
+        else:  # in the air: trimmed for the weight of the arm and what it holds
+            self.vehicle.trim_pitch(self._gravity_torque_n_m())
         self._last: tuple[float, dict[str, Any]] | None = None
         self._closed = False
         self._slot_markers = self._make_slot_markers()
@@ -380,6 +391,15 @@ class SimAdapter(Adapter):
         self._loss_per_frame = 1.0 - (1.0 - p) ** (1.0 / cc.rate_hz) if p < 1.0 else 1.0
         self._external_n = (0.0, 0.0)
         self._last_estimate: npt.NDArray[np.float64] = np.zeros(3)
+
+    def _gravity_torque_n_m(self) -> float:
+        """The torque of the arm's links and of what the gripper holds, by their weight about
+        the vehicle's centre (pymunk's sign: counter-clockwise positive)."""
+        x_body = self.vehicle.body.position.x
+        held = self.gripper.attached_body
+        bodies = [self.arm.link1, self.arm.link2, *([held] if held is not None else [])]
+        g = -self.space.gravity.y
+        return sum(-b.mass * g * (b.position.x - x_body) for b in bodies)
 
     def _add_landing_gear(self) -> None:
         """Two skid legs under the body (mine: feet 30 cm below its centre, 25 cm either
@@ -492,28 +512,34 @@ class SimAdapter(Adapter):
 
     def _step_to(self, t: float) -> None:
         """Step the physics to the last 1 kHz step at or before ``t``: fault changes due at
-        a step, wind drag and external forces on the body, the vehicle's hooks around each
-        ``space.step``, the gripper's and the adhesive's updates after it."""
+        a step, the vehicle's hooks around each ``space.step`` (its ``external_force`` hook
+        adds the wind's drag and any pushed force, :meth:`_air_force`), the gripper's and the
+        adhesive's updates after it."""
         v = self.vehicle
         target = math.floor(t / v.dt_s + 1e-9)
-        space, dt, body, wind = self.space, v.dt_s, v.body, self.wind
+        space, dt = self.space, v.dt_s
+        before, after = v.before_physics_step, v.after_physics_step
         gripper, adhesive = self.gripper, self.adhesive
+        update = gripper.update
         for k in range(v.step_index, target):
             if k >= self._next_change:
                 self._fault_changes(k)
-            vel = body.velocity
-            fx, fz = wind.drag_n(k * dt, (vel.x, vel.y))
-            ex, ez = self._external_n
-            body.apply_force_at_world_point((fx + ex, fz + ez), body.position)
-            v.before_physics_step()
+            before()
             space.step(dt)
-            v.after_physics_step()
-            gripper.update()
+            after()
+            update()
             if adhesive is not None:
                 adhesive.update()
             if self._grasp_watch is not None and gripper.attach_attempts != self._grasp_watch:
                 self._grasp_watch = None  # the one attempt it was to spoil is made
                 gripper.config = self._gripper_config
+
+    def _air_force(self, k: int, vx: float, vz: float) -> tuple[float, float]:
+        """The vehicle's ``external_force`` hook for physics step ``k``: the wind's drag at
+        the body's velocity, plus the ``external_force`` faults' push (N, world x and z)."""
+        fx, fz = self.wind.drag_n(k * self.vehicle.dt_s, (vx, vz))
+        ex, ez = self._external_n
+        return fx + ex, fz + ez
 
     def _next_fault_step(self) -> float:
         candidates = [float(step) for step, index in self._fault_starts[:1]]
@@ -657,39 +683,14 @@ class SimAdapter(Adapter):
         pitch = -self.vehicle.body.angle
         eye = self.vehicle.body.local_to_world((cc.mount_forward_m, cc.mount_up_m))
         down = pitch + cc.tilt_down_rad
-        e = np.array([eye.x, 0.0, eye.y])
-        return look_at(e, e + np.array([math.cos(down), 0.0, -math.sin(down)]))
+        return _planar_look(eye.x, eye.y, down)
 
-    def detections(self, t: float) -> list[Any]:
-        """The camera's marker detections at ``t`` (sorted by id)."""
-        pose = self.camera_pose()
-        return self.camera.detect(t, self._candidates(self.marker_list(), pose), pose)
-
-    def _candidates(self, markers: list[Marker], camera_pose: npt.NDArray[np.float64]
-                    ) -> list[Marker]:
-        """The markers that could be seen or occlude one that is: in front of the camera,
-        within its range and within the image's half-diagonal field of view plus a margin
-        (the camera's own checks then decide; its noise is drawn per marker id, so this
-        cheap pre-filter does not change a detection)."""
-        k = self.camera.intrinsics
-        half_w, half_h = k.width_px / 2.0 / k.fx_px, k.height_px / 2.0 / k.fy_px
-        cone = math.atan(math.hypot(half_w, half_h)) + _CANDIDATE_MARGIN_RAD
-        cos_cone = math.cos(min(cone, math.pi / 2))
-        max_range = (self.camera.noise.max_range_m if isinstance(self.camera, AnalyticCamera)
-                     else _RENDERED_MAX_RANGE_M)
-        eye = camera_pose[:3, 3]
-        axis = camera_pose[:3, 2]
-        out = []
-        for m in markers:
-            d = m.pose[:3, 3] - eye
-            dist = float(np.sqrt(d @ d))
-            reach = m.side_m  # the printed sheet's half-diagonal is below one side
-            if dist > max_range + reach:
-                continue
-            if dist > reach and float(d @ axis) < cos_cone * dist - reach:
-                continue
-            out.append(m)
-        return out
+    def detections(self, t: float, pose: npt.NDArray[np.float64] | None = None) -> list[Any]:
+        """The camera's marker detections at ``t`` (sorted by id), from ``pose`` (``T_W_C``;
+        default: the camera's pose now)."""
+        if pose is None:
+            pose = self.camera_pose()
+        return self.camera.detect(t, self.marker_list(), pose)
 
     def _camera_frame(self, t: float) -> tuple[dict[str, Any], ...]:
         """The detections of the camera frame due at ``t``, or of the last one (as records in
@@ -718,7 +719,7 @@ class SimAdapter(Adapter):
                     lost_all = True
         pose = self.camera_pose()
         records = []
-        for d in self.detections(t):
+        for d in self.detections(t, pose):
             until = self._lost_until.get(d.marker_id)
             if until is None or t >= until:
                 if rng.random() < self._loss_per_frame:
@@ -742,8 +743,7 @@ class SimAdapter(Adapter):
         cc = self.camera_config
         pitch = -self.vehicle.body.angle
         eye = self.vehicle.body.local_to_world((cc.mount_forward_m, cc.mount_up_m))
-        e = np.array([eye.x, 0.0, eye.y])
-        return look_at(e, e + np.array([math.cos(pitch), 0.0, -math.sin(pitch)]))
+        return _planar_look(eye.x, eye.y, pitch)
 
     def roi_rectangle(self) -> Rectangle | None:
         """The wall's region of interest as a rectangle facing -x (None without a wall)."""
@@ -809,6 +809,30 @@ class SimAdapter(Adapter):
         return values
 
     # ------------------------------------------------------------------ commands
+    def _estimator_command(self, value: Any) -> str | None:
+        """The ``estimator`` command (the mission's ``estimator`` action): the thrust-gain
+        estimator's mixing gain set for a pick-up, frozen for contact, or back to its
+        default; the contact-force estimate reset."""
+        if not isinstance(value, Mapping) or not value or \
+                not set(value) <= {"thrust_gain", "contact_force"}:
+            return ("estimator must be a mapping of thrust_gain and/or contact_force, got "
+                    f"{value!r}")
+        mode = value.get("thrust_gain")
+        if mode is not None and mode not in _THRUST_GAIN_MODES:
+            return f"estimator thrust_gain must be pickup, freeze or default, got {mode!r}"
+        if value.get("contact_force", "reset") != "reset":
+            return f"estimator contact_force must be reset, got {value['contact_force']!r}"
+        if mode == "pickup":
+            self.thrust_gain.use_pickup_mixing_gain()
+        elif mode == "freeze":
+            self.thrust_gain.freeze()
+        elif mode == "default":
+            self.thrust_gain.reset_mixing_gain()
+        if "contact_force" in value:
+            self.contact_force.reset()
+            self._last_estimate = np.zeros(3)
+        return None
+
     def _apply(self, key: str, value: Any) -> str | None:
         if key == "position_setpoint":
             vec = _vector(value, 3)
@@ -843,6 +867,10 @@ class SimAdapter(Adapter):
             self._arm_power_wanted = value
             if not self._any_active("arm_power_off"):
                 self.arm.set_power(value)
+        elif key == "estimator":
+            problem = self._estimator_command(value)
+            if problem:
+                return problem
         elif key == "motors":
             if value == "arm":
                 self.vehicle.arm()
@@ -858,6 +886,19 @@ class SimAdapter(Adapter):
             return (f"the sim adapter has no command '{key}'; "
                     + suggestion_hint(key, COMMANDS, "commands"))
         return None
+
+
+_THRUST_GAIN_MODES = ("pickup", "freeze", "default")
+
+
+def _planar_look(x: float, z: float, down_rad: float) -> npt.NDArray[np.float64]:
+    """``T_W_C`` of a camera at (x, 0, z) looking along the x-z plane, ``down_rad`` below the
+    horizontal (+x); its up is the perpendicular in that plane, so any attitude is valid (a
+    vehicle on its back included)."""
+    e = np.array([x, 0.0, z])
+    forward = np.array([math.cos(down_rad), 0.0, -math.sin(down_rad)])
+    up = np.array([math.sin(down_rad), 0.0, math.cos(down_rad)])
+    return look_at(e, e + forward, up)
 
 
 def _wrap(angle_rad: float) -> float:

@@ -39,6 +39,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -72,6 +73,10 @@ _MARKER_BITS = 4 + 2  # 4 data bits and a one-bit black border across the black 
 MARKER_MARGIN_BITS = 1
 #: A marker wins a depth tie within this distance (it is printed on the surface it is on).
 _DEPTH_TIE_M = 1e-3
+#: px: the rendered camera draws and searches the box around the decodable markers widened by
+#: this much: more than half the detector's largest adaptive-threshold window (23 px, OpenCV's
+#: default adaptiveThreshWinSizeMax), so each marker's neighbourhood is the full frame's.
+_DETECT_MARGIN_PX = 16
 
 
 # ----------------------------------------------------------------------------- geometry
@@ -105,6 +110,13 @@ def _rigid(name: str, value: Any) -> Mat:
     return t
 
 
+def _dot(a: Mat, b: Mat) -> Mat:
+    """Dot products along the last axis, broadcast over the others, as ``matmul`` of
+    (1 x 3) @ (3 x 1) stacks: the same dot (summation order and rounding) as ``a @ b`` on two
+    1-D vectors, so batched tests round like the per-vector ones."""
+    return (a[..., None, :] @ b[..., :, None])[..., 0, 0]
+
+
 def _invert(t: Mat) -> Mat:
     out = np.eye(4)
     out[:3, :3] = t[:3, :3].T
@@ -124,10 +136,28 @@ def _non_negative(name: str, value: float) -> float:
     return float(value)
 
 
+def _stream(*words: int) -> np.random.Generator:
+    """The generator of ``SeedSequence([w0, w1, ...])``, the same stream, made a quarter
+    faster (once per detection): a uint32 array is one word per entry, as each int below 2³²
+    is in a list, and skips the list's per-item conversion."""
+    if max(words) < 2**32 and min(words) >= 0:
+        return np.random.default_rng(np.array(words, dtype=np.uint32))
+    return np.random.default_rng(np.random.SeedSequence(list(words)))
+
+
 def _time_us(t_s: float) -> int:
     if isinstance(t_s, bool) or not math.isfinite(t_s) or t_s < 0.0:
         raise ValueError(f"t_s must be a finite time >= 0, got {t_s!r}")
     return int(round(t_s * 1e6))
+
+
+def _cross(a: Mat, b: Mat) -> Mat:
+    """The cross product of two 3-vectors: ``np.cross``'s arithmetic (each component
+    ``a_i b_j - a_j b_i``) on Python floats, without its generic broadcasting set-up, which
+    costs ten times more than the products for one pair."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def look_at(eye_m: Any, target_m: Any, up: Any = (0.0, 0.0, 1.0)) -> Mat:
@@ -135,15 +165,19 @@ def look_at(eye_m: Any, target_m: Any, up: Any = (0.0, 0.0, 1.0)) -> Mat:
     image x to the right and image y down with respect to the world direction ``up``."""
     eye = _matrix("eye_m", eye_m, (3,))
     z = _matrix("target_m", target_m, (3,)) - eye
-    if np.linalg.norm(z) < 1e-12:
+    length = np.linalg.norm(z)
+    if length < 1e-12:
         raise ValueError("target_m must differ from eye_m")
-    z /= np.linalg.norm(z)
-    x = np.cross(z, _matrix("up", up, (3,)))
-    if np.linalg.norm(x) < 1e-9:
+    z /= length
+    x = _cross(z, _matrix("up", up, (3,)))
+    length = np.linalg.norm(x)
+    if length < 1e-9:
         raise ValueError("up must not be parallel to the viewing direction")
-    x /= np.linalg.norm(x)
+    x /= length
     t = np.eye(4)
-    t[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    t[:3, 0] = x
+    t[:3, 1] = _cross(z, x)
+    t[:3, 2] = z
     t[:3, 3] = eye
     return t
 
@@ -248,11 +282,30 @@ class Marker:
         _positive("Marker.side_m", self.side_m)
         object.__setattr__(self, "pose", _rigid("Marker.pose", self.pose))
 
-    @property
+    # Derived geometry is cached on the (frozen) marker: the cameras ask for it every frame,
+    # and building it validated ``pose`` again each time. ``pose`` is the marker's own copy.
+    @cached_property
     def paper(self) -> Rectangle:
         """The printed sheet: the black square and its white quiet zone."""
         paper_m = self.side_m * (_MARKER_BITS + 2 * MARKER_MARGIN_BITS) / _MARKER_BITS
         return Rectangle(self.pose, paper_m, paper_m)
+
+    @cached_property
+    def paper_half_m(self) -> tuple[float, float]:
+        """Half the sheet's (width, height)."""
+        return self.paper.width_m / 2.0, self.paper.height_m / 2.0
+
+    @cached_property
+    def corners_k(self) -> Mat:
+        """The black square's corners in K (4 x 3, ArUco order)."""
+        return marker_corners_in_marker_frame(self.side_m)
+
+    @cached_property
+    def sight_targets_w(self) -> Mat:
+        """The points a line of sight must reach for a detection: the centre and the four
+        corners, in the world (5 x 3)."""
+        return np.vstack([self.pose[:3, 3],
+                          self.corners_k @ self.pose[:3, :3].T + self.pose[:3, 3]])
 
 
 @dataclass(frozen=True)
@@ -290,30 +343,22 @@ def _check_markers(markers: Sequence[Marker]) -> list[Marker]:
     return out
 
 
-def _segment_hits_rectangle(start_m: Vec, end_m: Vec, rect: Rectangle) -> float | None:
-    """The distance from ``start_m`` at which the segment crosses ``rect``, or None."""
-    normal = rect.pose[:3, 2]
-    direction = end_m - start_m
-    denom = float(normal @ direction)
-    if abs(denom) < 1e-12:
-        return None
-    s = float(normal @ (rect.pose[:3, 3] - start_m)) / denom
-    if not 0.0 < s < 1.0:
-        return None
-    local = rect.pose[:3, :3].T @ (start_m + s * direction - rect.pose[:3, 3])
-    if abs(local[0]) > rect.width_m / 2.0 or abs(local[1]) > rect.height_m / 2.0:
-        return None
-    return s * float(np.linalg.norm(direction))
-
-
-def _rotation_from_vector(rotvec: Vec) -> Mat:
-    """Rodrigues' formula: the rotation of a rotation vector (axis * angle)."""
-    angle = float(np.linalg.norm(rotvec))
-    if angle < 1e-15:
-        return np.eye(3)
-    k = rotvec / angle
-    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * kx + (1.0 - math.cos(angle)) * (kx @ kx)
+def _rotations_from_vectors(rotvecs: Mat) -> Mat:
+    """Rodrigues' formula for each row of ``rotvecs`` (axis * angle; k x 3 -> k x 3 x 3):
+    I + sin(a) K + (1 - cos(a)) K², the identity for a zero vector. Each matrix is the one of
+    the one-vector form (the angle's norm as the 1-D dot, ``math`` sine and cosine, the
+    products on the stack), for a frame's detections at once."""
+    angles = np.sqrt(_dot(rotvecs, rotvecs))
+    small = angles < 1e-15
+    axes = rotvecs / np.where(small, 1.0, angles)[:, None]
+    k0, k1, k2 = axes[:, 0], axes[:, 1], axes[:, 2]
+    zero = np.zeros_like(k0)
+    kx = np.stack([zero, -k2, k1, k2, zero, -k0, -k1, k0, zero], axis=1).reshape(-1, 3, 3)
+    sines = np.array([math.sin(a) for a in angles.tolist()])
+    one_minus_cosines = np.array([1.0 - math.cos(a) for a in angles.tolist()])
+    out = _EYE3 + sines[:, None, None] * kx + one_minus_cosines[:, None, None] * (kx @ kx)
+    out[small] = _EYE3
+    return out
 
 
 # ----------------------------------------------------------------------------- the interface
@@ -379,39 +424,106 @@ class AnalyticCamera(Camera):
                  ) -> None:
         super().__init__(intrinsics, seed=seed, occluders=occluders)
         self.noise = noise if noise is not None else AnalyticNoise()
+        self._occluder_cache: tuple[tuple[Rectangle, ...], Mat, Mat] | None = None
+        self._pixel_cache: tuple[PinholeIntrinsics, Mat, Mat, Mat] | None = None
 
     def visible(self, marker: Marker, markers: Sequence[Marker], camera_pose: Mat) -> bool:
-        """The noise-free visibility test (field of view, range, angle, size, occlusion)."""
+        """The noise-free visibility test (field of view, range, angle, size, occlusion) of
+        ``marker`` among ``markers`` (which occlude it; ``marker`` itself is skipped)."""
+        scene = [marker, *(m for m in markers if m is not marker)]
+        t_w_c = np.asarray(camera_pose, dtype=np.float64)
+        return bool(self._visible_mask(scene, t_w_c, _invert(t_w_c))[0][0])
+
+    def _visible_mask(self, scene: Sequence[Marker], t_w_c: Mat, t_c_w: Mat
+                      ) -> tuple[npt.NDArray[np.bool_], Mat]:
+        """:meth:`visible` for every marker of ``scene`` at once (each occluded by the
+        occluders and the other markers' sheets), and every marker's ``T_C_K`` (n x 4 x 4).
+
+        Why batched: the camera runs every frame of every simulated flight, and the per-marker
+        loop of small numpy calls (five sight lines times every other sheet) cost about 1 ms a
+        frame, more than the 1 kHz physics between two frames. The arithmetic is the per-marker
+        test's, in arrays: dot products go through ``matmul`` on (1 x 3) @ (3 x 1) stacks,
+        which is the dot the 1-D ``@`` computes, and matrix products on stacks are the 2-D
+        products per matrix, so the decisions are the per-marker test's (tests/test_camera.py
+        checks decisions and detections bit for bit against it on random scenes)."""
         cfg = self.noise
-        t_c_w = _invert(camera_pose)
-        t_c_k = t_c_w @ marker.pose
-        distance = float(np.linalg.norm(t_c_k[:3, 3]))
-        if not cfg.min_range_m <= distance <= cfg.max_range_m:
-            return False
-        corners_c = marker_corners_in_marker_frame(marker.side_m) @ t_c_k[:3, :3].T \
-            + t_c_k[:3, 3]
-        if np.any(corners_c[:, 2] <= 1e-6):
-            return False  # behind (or in the plane of) the camera
-        pixels = self.intrinsics.project(corners_c)
-        if not self.intrinsics.in_image(pixels):
-            return False
-        if np.min(np.linalg.norm(pixels - np.roll(pixels, 1, axis=0), axis=1)) < cfg.min_side_px:
-            return False
-        to_camera = -t_c_k[:3, 3] / distance
-        if float(t_c_k[:3, 2] @ to_camera) < math.cos(cfg.max_view_angle_rad):
-            return False  # seen too obliquely, or from behind
-        eye = camera_pose[:3, 3]
-        targets = np.vstack([marker.pose[:3, 3],
-                             marker_corners_in_marker_frame(marker.side_m)
-                             @ marker.pose[:3, :3].T + marker.pose[:3, 3]])
-        blockers = list(self.occluders) + [m.paper for m in markers if m is not marker]
-        for target in targets:
-            reach = float(np.linalg.norm(target - eye))
-            for rect in blockers:
-                hit = _segment_hits_rectangle(eye, target, rect)
-                if hit is not None and hit < reach - _DEPTH_TIE_M:
-                    return False
-        return True
+        focal, centre, image_max = self._pixel_arrays()
+        n = len(scene)
+        if n == 0:
+            return np.zeros(0, dtype=bool), np.zeros((0, 4, 4))
+        poses = np.array([m.pose for m in scene])  # T_W_K, (n, 4, 4)
+        t_c_k = t_c_w @ poses
+        trans = t_c_k[:, :3, 3]
+        distance = np.sqrt(_dot(trans, trans))
+        corners_k = np.array([m.corners_k for m in scene])  # (n, 4, 3)
+        corners_c = corners_k @ np.swapaxes(t_c_k[:, :3, :3], 1, 2) + trans[:, None, :]
+        ok = ((cfg.min_range_m <= distance) & (distance <= cfg.max_range_m)
+              & np.all(corners_c[:, :, 2] > 1e-6, axis=1))  # not behind (or in) its plane
+        live = np.flatnonzero(ok)
+        if live.size == 0:
+            return ok, t_c_k
+        # The rest only for those still in: every corner is in front, so no division by 0.
+        # u and v together: (f * x / z + c) per axis, the projection of PinholeIntrinsics.
+        cc = corners_c[live]
+        uv = focal * cc[:, :, :2] / cc[:, :, 2:] + centre
+        edge = uv - uv[:, [3, 0, 1, 2], :]  # each corner from the one before it
+        to_camera = -trans[live] / distance[live, None]
+        ok[live] = (np.all((uv >= -0.5) & (uv <= image_max), axis=(1, 2))
+                    & (np.min(np.sqrt(edge[:, :, 0] * edge[:, :, 0]
+                                      + edge[:, :, 1] * edge[:, :, 1]), axis=1)
+                       >= cfg.min_side_px)
+                    & (_dot(t_c_k[live, :3, 2], to_camera)
+                       >= math.cos(cfg.max_view_angle_rad)))  # not too oblique, not behind
+        live = np.flatnonzero(ok)
+        if live.size == 0:
+            return ok, t_c_k
+        # Occlusion: the sight lines from the eye to each candidate's centre and corners
+        # against every occluder and every other marker's sheet (a sheet's pose is its
+        # marker's).
+        eye = t_w_c[:3, 3]
+        occluder_poses, occluder_half = self._occluder_arrays()
+        rect_poses = np.concatenate([occluder_poses, poses])  # (b, 4, 4)
+        half = np.concatenate([occluder_half, [m.paper_half_m for m in scene]])  # (b, 2)
+        normals = rect_poses[:, :3, 2]
+        centres = rect_poses[:, :3, 3]
+        targets = np.array([scene[i].sight_targets_w for i in live.tolist()])  # (c, 5, 3)
+        direction = (targets - eye)[:, :, None, :]  # (c, 5, 1, 3)
+        reach = np.sqrt(_dot(direction, direction))  # (c, 5, 1)
+        denom = _dot(direction, normals)  # (c, 5, b)
+        # s: where along the sight line it crosses each plane; -1 (no crossing) when parallel
+        s = np.divide(_dot(centres - eye, normals), denom, out=np.full(denom.shape, -1.0),
+                      where=np.abs(denom) >= 1e-12)
+        point = eye + s[..., None] * direction - centres  # the crossing, from the centre
+        local = (point[..., None, :] @ rect_poses[:, :3, :2])[..., 0, :]  # in-plane x, y
+        blocked = ((s > 0.0) & (s < 1.0) & np.all(np.abs(local) <= half, axis=-1)
+                   & (s * reach < reach - _DEPTH_TIE_M))
+        own_sheet = len(self.occluders) + live  # a marker's own sheet does not hide it
+        blocked[np.arange(live.size), :, own_sheet] = False
+        ok[live[blocked.any(axis=(1, 2))]] = False
+        return ok, t_c_k
+
+    def _pixel_arrays(self) -> tuple[Mat, Mat, Mat]:
+        """(fx, fy), (cx, cy) and the last pixel centres (w - 0.5, h - 0.5) of
+        :attr:`intrinsics`, made once (and again if it is replaced)."""
+        intr = self.intrinsics
+        cached = self._pixel_cache
+        if cached is None or cached[0] is not intr:
+            cached = (intr, np.array([intr.fx_px, intr.fy_px]), np.array([intr.cx_px, intr.cy_px]),
+                      np.array([intr.width_px - 0.5, intr.height_px - 0.5]))
+            self._pixel_cache = cached
+        return cached[1], cached[2], cached[3]
+
+    def _occluder_arrays(self) -> tuple[Mat, Mat]:
+        """The fixed occluders' poses (k x 4 x 4) and half (width, height) (k x 2), made once
+        (and again if :attr:`occluders` is replaced)."""
+        rects = self.occluders
+        cached = self._occluder_cache
+        if cached is None or cached[0] is not rects:
+            cached = (rects, np.array([r.pose for r in rects]).reshape(-1, 4, 4),
+                      np.array([(r.width_m / 2.0, r.height_m / 2.0) for r in rects]
+                               ).reshape(-1, 2))
+            self._occluder_cache = cached
+        return cached[1], cached[2]
 
     def detect(self, t_s: float, markers: Sequence[Marker], camera_pose: Any
                ) -> list[MarkerDetection]:
@@ -420,23 +532,38 @@ class AnalyticCamera(Camera):
         t_w_c = _rigid("camera_pose", camera_pose)
         t_c_w = _invert(t_w_c)
         cfg = self.noise
-        out: list[MarkerDetection] = []
-        for marker in sorted(scene, key=lambda m: m.marker_id):
-            rng = np.random.default_rng(np.random.SeedSequence([self.seed, t_us,
-                                                                marker.marker_id]))
+        seen, t_c_k = self._visible_mask(scene, t_w_c, t_c_w)
+        kept: list[int] = []
+        rotation_draws: list[Vec] = []
+        position_draws: list[Vec] = []
+        for i in sorted(np.flatnonzero(seen).tolist(), key=lambda j: scene[j].marker_id):
+            # Each marker's noise comes from its own (seed, t, id) stream, so not drawing it
+            # for a marker out of sight changes no other marker's detection.
+            rng = _stream(self.seed, t_us, scene[i].marker_id)
             drop_draw, position_draw, rotation_draw = (
                 rng.random(), rng.standard_normal(3), rng.standard_normal(3))
-            if not self.visible(marker, scene, t_w_c) or drop_draw < cfg.dropout_probability:
+            if drop_draw < cfg.dropout_probability:
                 continue
-            t_c_k = t_c_w @ marker.pose
-            rotation = _rotation_from_vector(cfg.orientation_noise_rad * rotation_draw) \
-                @ t_c_k[:3, :3]
-            translation = t_c_k[:3, 3] + cfg.position_noise_m * position_draw
-            corners = self.intrinsics.project(
-                marker_corners_in_marker_frame(marker.side_m) @ rotation.T + translation)
-            out.append(MarkerDetection(marker.marker_id, rotation, translation, corners,
-                                       float(t_s)))
-        return out
+            kept.append(i)
+            rotation_draws.append(rotation_draw)
+            position_draws.append(position_draw)
+        if not kept:
+            return []
+        # The noisy poses of all the kept markers as stacks (each product the same as for one
+        # marker alone: matmul on a stack runs the 2-D product per matrix).
+        t_c_k = t_c_k[kept]
+        rotation = _rotations_from_vectors(cfg.orientation_noise_rad
+                                           * np.array(rotation_draws)) @ t_c_k[:, :3, :3]
+        translation = t_c_k[:, :3, 3] + cfg.position_noise_m * np.array(position_draws)
+        corners_c = (np.array([scene[i].corners_k for i in kept]) @ np.swapaxes(rotation, 1, 2)
+                     + translation[:, None, :])
+        intr = self.intrinsics
+        corners = np.stack([intr.fx_px * corners_c[:, :, 0] / corners_c[:, :, 2] + intr.cx_px,
+                            intr.fy_px * corners_c[:, :, 1] / corners_c[:, :, 2] + intr.cy_px],
+                           axis=2)
+        t = float(t_s)
+        return [MarkerDetection(scene[i].marker_id, rotation[j], translation[j], corners[j], t)
+                for j, i in enumerate(kept)]
 
 
 # ----------------------------------------------------------------------------- rendered mode
@@ -474,6 +601,7 @@ class RenderedCamera(Camera):
         # flat textures are large so that only their outer half texel blends with what is behind
         self._flat_occluder = np.full((256, 256), float(occluder_grey), dtype=np.float32)
         self._flat_white = np.full((256, 256), 255.0, dtype=np.float32)
+        self._ones_cache: dict[tuple[int, ...], npt.NDArray[np.float32]] = {}
 
     # -- drawing
 
@@ -489,8 +617,9 @@ class RenderedCamera(Camera):
 
     def _draw(self, canvas: npt.NDArray[np.float32], zbuffer: npt.NDArray[np.float32],
               texture: npt.NDArray[np.float32], t_c_r: Mat, width_m: float, height_m: float,
-              depth_bias_m: float) -> None:
-        """Warp ``texture`` (spanning the rectangle of ``t_c_r``) into the z-buffered canvas."""
+              depth_bias_m: float, region: tuple[int, int, int, int]) -> None:
+        """Warp ``texture`` (spanning the rectangle of ``t_c_r``) into the z-buffered canvas,
+        which covers the image ``region`` (u0, v0, u1, v1; pixels u0 <= u < u1, ...)."""
         cv2 = self._cv2
         intr = self.intrinsics
         hw, hh = width_m / 2.0, height_m / 2.0
@@ -499,10 +628,11 @@ class RenderedCamera(Camera):
         if np.any(corners_c[:, 2] <= self.near_m):
             return
         pixels = intr.project(corners_c)
-        u0 = max(int(math.floor(pixels[:, 0].min())) - 1, 0)
-        v0 = max(int(math.floor(pixels[:, 1].min())) - 1, 0)
-        u1 = min(int(math.ceil(pixels[:, 0].max())) + 2, intr.width_px)
-        v1 = min(int(math.ceil(pixels[:, 1].max())) + 2, intr.height_px)
+        ru0, rv0, ru1, rv1 = region
+        u0 = max(int(math.floor(pixels[:, 0].min())) - 1, ru0)
+        v0 = max(int(math.floor(pixels[:, 1].min())) - 1, rv0)
+        u1 = min(int(math.ceil(pixels[:, 0].max())) + 2, ru1)
+        v1 = min(int(math.ceil(pixels[:, 1].max())) + 2, rv1)
         if u1 <= u0 or v1 <= v0:
             return
         rows, cols = texture.shape
@@ -513,7 +643,7 @@ class RenderedCamera(Camera):
         size = (u1 - u0, v1 - v0)
         colour = cv2.warpPerspective(texture, homography, size, flags=cv2.INTER_LINEAR,
                                      borderMode=cv2.BORDER_REPLICATE)
-        alpha = cv2.warpPerspective(np.ones_like(texture), homography, size,
+        alpha = cv2.warpPerspective(self._ones(texture.shape), homography, size,
                                     flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
                                     borderValue=0.0)
         # depth along the optical axis of each pixel's ray on the rectangle's plane (float32:
@@ -527,35 +657,46 @@ class RenderedCamera(Camera):
         with np.errstate(divide="ignore", invalid="ignore"):
             depth = np.float32(offset) / denom
         depth -= np.float32(depth_bias_m)
-        zone = zbuffer[v0:v1, u0:u1]
+        rows_in = slice(v0 - rv0, v1 - rv0)
+        cols_in = slice(u0 - ru0, u1 - ru0)
+        zone = zbuffer[rows_in, cols_in]
         mask = depth < zone
         mask &= depth > 0.0
         alpha *= mask
-        patch = canvas[v0:v1, u0:u1]
+        patch = canvas[rows_in, cols_in]
         colour -= patch
         colour *= alpha
         patch += colour
         mask &= alpha >= 0.5
         np.copyto(zone, depth, where=mask)
 
-    def render(self, t_s: float, markers: Sequence[Marker], camera_pose: Any
-               ) -> npt.NDArray[np.uint8]:
-        """The greyscale frame (height x width, uint8) the camera sees at ``t_s``."""
-        t_us = _time_us(t_s)
+    def _ones(self, shape: tuple[int, ...]) -> npt.NDArray[np.float32]:
+        """A texture-sized plane of ones (the coverage the alpha warp samples), made once."""
+        ones = self._ones_cache.get(shape)
+        if ones is None:
+            ones = self._ones_cache[shape] = np.ones(shape, dtype=np.float32)
+        return ones
+
+    def _scene(self, markers: Sequence[Marker], camera_pose: Any) -> tuple[list[Marker], Mat]:
         scene = _check_markers(markers)
         for m in scene:
             if m.marker_id >= _DICTIONARY_SIZE:
                 raise ValueError(f"the rendered camera draws {ARUCO_DICTIONARY} ids 0-"
                                  f"{_DICTIONARY_SIZE - 1}, got marker id {m.marker_id}")
-        t_c_w = _invert(_rigid("camera_pose", camera_pose))
+        return scene, _invert(_rigid("camera_pose", camera_pose))
+
+    def _render(self, t_us: int, scene: Sequence[Marker], t_c_w: Mat,
+                region: tuple[int, int, int, int]) -> npt.NDArray[np.uint8]:
+        """The part ``region`` (u0, v0, u1, v1) of the frame: every rectangle drawn where it
+        falls inside, the per-frame noise drawn for the region's pixels."""
         intr = self.intrinsics
-        canvas = np.full((intr.height_px, intr.width_px), float(self.background_grey),
-                         dtype=np.float32)
+        u0, v0, u1, v1 = region
+        canvas = np.full((v1 - v0, u1 - u0), float(self.background_grey), dtype=np.float32)
         zbuffer = np.full(canvas.shape, np.inf, dtype=np.float32)
         flat = self._flat_occluder
         for rect in self.occluders:
             t_c_r = t_c_w @ rect.pose
-            self._draw(canvas, zbuffer, flat, t_c_r, rect.width_m, rect.height_m, 0.0)
+            self._draw(canvas, zbuffer, flat, t_c_r, rect.width_m, rect.height_m, 0.0, region)
         white = self._flat_white
         for marker in scene:
             t_c_k = t_c_w @ marker.pose
@@ -566,7 +707,7 @@ class RenderedCamera(Camera):
             facing = float(t_c_k[:3, 2] @ t_c_k[:3, 3]) < 0.0  # the face points at the eye
             texture = self._texture(marker.marker_id, px_per_bit) if facing else white
             self._draw(canvas, zbuffer, texture, t_c_k, paper.width_m, paper.height_m,
-                       _DEPTH_TIE_M)
+                       _DEPTH_TIE_M, region)
         if self.pixel_noise_grey > 0.0:
             # cv2's (thread-local) generator, seeded per frame: 5x faster than numpy's normal
             noise = np.empty_like(canvas)
@@ -576,24 +717,75 @@ class RenderedCamera(Camera):
             canvas += noise
         return np.clip(np.rint(canvas), 0, 255).astype(np.uint8)
 
+    def render(self, t_s: float, markers: Sequence[Marker], camera_pose: Any
+               ) -> npt.NDArray[np.uint8]:
+        """The greyscale frame (height x width, uint8) the camera sees at ``t_s``."""
+        t_us = _time_us(t_s)
+        scene, t_c_w = self._scene(markers, camera_pose)
+        intr = self.intrinsics
+        return self._render(t_us, scene, t_c_w, (0, 0, intr.width_px, intr.height_px))
+
+    def _marker_region(self, scene: Sequence[Marker], t_c_w: Mat
+                       ) -> tuple[int, int, int, int] | None:
+        """The image box (u0, v0, u1, v1) around every marker face that could be decoded (in
+        front of the near plane, its printed face towards the camera, partly in the image),
+        widened by :data:`_DETECT_MARGIN_PX` and cut to the image; None if there is none."""
+        intr = self.intrinsics
+        box: list[float] | None = None
+        for marker in scene:
+            t_c_k = t_c_w @ marker.pose
+            if float(t_c_k[:3, 2] @ t_c_k[:3, 3]) >= 0.0:
+                continue  # its back (a white sheet) faces the camera
+            hw, hh = marker.paper_half_m
+            local = np.array([[-hw, hh, 0.0], [hw, hh, 0.0], [hw, -hh, 0.0], [-hw, -hh, 0.0]])
+            corners_c = local @ t_c_k[:3, :3].T + t_c_k[:3, 3]
+            if np.any(corners_c[:, 2] <= self.near_m):
+                continue  # not drawn (see _draw)
+            pixels = intr.project(corners_c)
+            lo, hi = pixels.min(axis=0), pixels.max(axis=0)
+            if hi[0] < 0.0 or hi[1] < 0.0 or lo[0] > intr.width_px or lo[1] > intr.height_px:
+                continue  # wholly outside the image
+            if box is None:
+                box = [float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])]
+            else:
+                box = [min(box[0], lo[0]), min(box[1], lo[1]), max(box[2], hi[0]),
+                       max(box[3], hi[1])]
+        if box is None:
+            return None
+        m = _DETECT_MARGIN_PX
+        u0 = max(int(math.floor(box[0])) - m, 0)
+        v0 = max(int(math.floor(box[1])) - m, 0)
+        u1 = min(int(math.ceil(box[2])) + m + 1, intr.width_px)
+        v1 = min(int(math.ceil(box[3])) + m + 1, intr.height_px)
+        if u1 - u0 < 2 or v1 - v0 < 2:
+            return None
+        return u0, v0, u1, v1
+
     # -- detecting
 
     def detect_image(self, image: Any, markers: Sequence[Marker], t_s: float = 0.0
                      ) -> list[MarkerDetection]:
         """ArUco detection and IPPE_SQUARE pose of the scene's markers found in ``image``
         (ids not in ``markers`` are ignored: their side length is unknown)."""
+        return self._detect_in(np.asarray(image), _check_markers(markers), t_s, (0, 0))
+
+    def _detect_in(self, image: npt.NDArray[np.uint8], scene: Sequence[Marker], t_s: float,
+                   origin: tuple[int, int]) -> list[MarkerDetection]:
+        """:meth:`detect_image` on a crop of the frame whose top-left pixel is ``origin``
+        (u, v) of the frame (the corners are reported in frame pixels)."""
         cv2 = self._cv2
-        sides = {m.marker_id: m.side_m for m in _check_markers(markers)}
-        corners_list, ids, _rejected = self._detector.detectMarkers(np.asarray(image))
+        sides = {m.marker_id: m.side_m for m in scene}
+        corners_list, ids, _rejected = self._detector.detectMarkers(image)
         if ids is None:
             return []
         camera_matrix = self.intrinsics.matrix
         distortion = np.zeros(5)
+        shift = np.array(origin, dtype=np.float64)
         out: list[MarkerDetection] = []
         for corners, marker_id in zip(corners_list, ids.ravel().tolist(), strict=True):
             if marker_id not in sides:
                 continue
-            image_points = np.asarray(corners, dtype=np.float64).reshape(4, 2)
+            image_points = np.asarray(corners, dtype=np.float64).reshape(4, 2) + shift
             object_points = marker_corners_in_marker_frame(sides[marker_id])
             ok, rvec, tvec = cv2.solvePnP(object_points, image_points, camera_matrix,
                                           distortion, flags=cv2.SOLVEPNP_IPPE_SQUARE)
@@ -608,4 +800,17 @@ class RenderedCamera(Camera):
 
     def detect(self, t_s: float, markers: Sequence[Marker], camera_pose: Any
                ) -> list[MarkerDetection]:
-        return self.detect_image(self.render(t_s, markers, camera_pose), markers, t_s)
+        """:meth:`detect_image` of the frame at ``t_s``, drawn and searched only in the box
+        around the markers that could be decoded (:meth:`_marker_region`): the rest of the
+        frame is background and occluders, where no marker can be found, and drawing, noising
+        and thresholding a full 640 x 480 frame cost several times more than the markers'
+        part. The margin keeps the detector's adaptive-threshold windows (up to 23 px) and the
+        corner refinement inside the crop, so what it sees around a marker is the full frame's
+        (the crop's pixel noise is its own draw, seeded by (seed, t) as the frame's)."""
+        t_us = _time_us(t_s)
+        scene, t_c_w = self._scene(markers, camera_pose)
+        region = self._marker_region(scene, t_c_w)
+        if region is None:
+            return []
+        image = self._render(t_us, scene, t_c_w, region)
+        return self._detect_in(image, scene, t_s, (region[0], region[1]))

@@ -26,6 +26,9 @@ import pymunk
 __all__ = ["GripperConfig", "MagneticGripper", "MatingPlate", "MAX_TOLERANCE_M"]
 
 MAX_TOLERANCE_M = 0.03  # the paper's mating plate takes up to 3 cm of position error
+# m². The early-out's slack over the exact pressed test: (1 µm)², far above the rounding of
+# the frame transforms at a few metres (~1e-15 m) and far below any contact distance.
+_EARLY_OUT_MARGIN_M2 = 1e-12
 
 
 @dataclass(frozen=True)
@@ -125,6 +128,9 @@ class MagneticGripper:
         self._armed_for_attempt = True  # a new landing (switch rising) is a new attempt
         self._joints: tuple[pymunk.Constraint, ...] = ()
         self._attached: MatingPlate | None = None
+        # id(plate) -> (plate, config, centre x, centre y, early-out bound²) of the plates on
+        # sleeping bodies (see _pressed_on)
+        self._resting: dict[int, tuple[MatingPlate, GripperConfig, float, float, float]] = {}
         self.attach_attempts = 0
         self.attach_failures = 0
 
@@ -155,19 +161,53 @@ class MagneticGripper:
     def _pressed_on(self) -> tuple[MatingPlate, float] | None:
         """The plate the pad is pressed on and the pad's offset along it, or None."""
         tip = self.body.local_to_world(self.tip_local_m)
-        reach = self.config.pad_radius_m + self.config.contact_slop_m
+        tip_x, tip_y = tip
+        cfg = self.config
+        slop = cfg.contact_slop_m
+        reach = cfg.pad_radius_m + slop
+        # Early out (this runs after every physics step, and the pad is far from every plate
+        # nearly all the time): pressed means |along| <= w/2 and -slop <= across <= reach, so
+        # the tip lies within hypot(w/2, reach) of the plate's centre. A tip farther than that
+        # (plus a margin far above rounding) cannot pass the exact test below, so skipping it
+        # changes no result; only a plate near the tip gets the frame transform.
+        reach_sq = reach * reach + _EARLY_OUT_MARGIN_M2
+        resting = self._resting
         for plate in self.plates:
+            body = plate.body
+            # A sleeping body does not move: pymunk wakes a body whose position or angle is
+            # set, and a body falls asleep again only after resting for the space's
+            # sleep_time_threshold, many steps in which this (called after every step) sees
+            # it awake and drops its entry. So a resting package's plate centre and bound
+            # are worked out once, not every step. (Only putting a body to sleep by hand,
+            # body.sleep(), right after moving it by hand, between two steps, would slip by.)
+            if body.is_sleeping:
+                entry = resting.get(id(plate))
+                if entry is None or entry[0] is not plate or entry[1] is not cfg:
+                    centre = body.local_to_world(plate.center_local_m)
+                    half = plate.width_m / 2
+                    entry = resting[id(plate)] = (plate, cfg, centre.x, centre.y,
+                                                  half * half + reach_sq)
+                _, _, centre_x, centre_y, bound_sq = entry
+            else:
+                if resting:
+                    resting.pop(id(plate), None)
+                centre_x, centre_y = body.local_to_world(plate.center_local_m)
+                half = plate.width_m / 2
+                bound_sq = half * half + reach_sq
+            dx, dy = tip_x - centre_x, tip_y - centre_y
+            if dx * dx + dy * dy > bound_sq:
+                continue
             along, across = plate.offsets_m(tip)
-            if abs(along) <= plate.width_m / 2 and -self.config.contact_slop_m <= across <= reach:
+            if abs(along) <= plate.width_m / 2 and -slop <= across <= reach:
                 return plate, along
         return None
 
     def update(self) -> None:
         """Read the switch and attach on a new landing within the tolerance (after a step)."""
-        found = self._pressed_on()
         if self._attached is not None:
             self._switch = True  # the package is held against the pad
             return
+        found = self._pressed_on()
         self._switch = found is not None
         if found is None:
             self._armed_for_attempt = True

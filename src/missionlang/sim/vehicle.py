@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -37,6 +38,7 @@ __all__ = [
     "GRAVITY_M_S2",
     "SIGNAL_NAMES",
     "BatteryConfig",
+    "ExternalForce",
     "ImuConfig",
     "ImuSample",
     "RPYTInput",
@@ -56,6 +58,15 @@ SIGNAL_NAMES: tuple[str, ...] = (
 _DEG = math.pi / 180.0
 
 
+def _stream(*words: int) -> np.random.Generator:
+    """``numpy.random.default_rng([w0, w1, ...])``, the same stream, made a quarter faster
+    (it is made once per IMU sample): a uint32 array is one word per entry, as each int below
+    2³² is in a list, and skips the list's per-item conversion."""
+    if max(words) < 2**32 and min(words) >= 0:
+        return np.random.default_rng(np.array(words, dtype=np.uint32))
+    return np.random.default_rng(list(words))
+
+
 def _finite(name: str, value: float) -> float:
     value = float(value)
     if not math.isfinite(value):
@@ -71,6 +82,10 @@ def _positive(name: str, value: float) -> None:
 def _non_negative(name: str, value: float) -> None:
     if not (math.isfinite(value) and value >= 0.0):
         raise ValueError(f"{name} must be non-negative and finite, got {value!r}")
+
+
+#: ``external_force(step_index, vx, vz) -> (fx, fz)``: see :attr:`Vehicle.external_force`.
+ExternalForce = Callable[[int, float, float], tuple[float, float]]
 
 
 class RPYTInput(Protocol):
@@ -197,6 +212,17 @@ class VehicleConfig:
     start_pitch_rad: float = 0.0
     start_yaw_rad: float = 0.0
     armed_at_start: bool = True
+    # s: the time constant of the autopilot's pitch disturbance observer (mine). The
+    # original's attitude model is the PD pair above (aa §6.9), whose steady error under a
+    # constant torque is τ / (I kp): the arm stretched forward with a 90 g payload
+    # (≈ 0.7 N·m) would hold the vehicle 29° off its command. Flight autopilots reject such
+    # torques; this one compares the pitch acceleration each step gave with the one it asked
+    # for, low-passes the difference and subtracts it, so the response to commands stays
+    # the PD model the MPC predicts with. 0 turns it off.
+    attitude_observer_time_s: float = 0.02
+    # rad/s²: the largest disturbance it cancels (mine: 30 rad/s², 2.7 N·m on the default
+    # vehicle, about four times the stretched arm's torque with the payload).
+    attitude_disturbance_limit_rad_s2: float = 30.0
     sdk_mode_at_start: bool = True
     friction: float = 0.8  # the collision box against the world's surfaces (mine)
     battery: BatteryConfig = field(default_factory=BatteryConfig)
@@ -226,6 +252,9 @@ class VehicleConfig:
         for value in (*self.start_position_m, self.start_pitch_rad, self.start_yaw_rad):
             _finite("start pose", value)
         _non_negative("friction", self.friction)
+        _non_negative("attitude_observer_time_s", self.attitude_observer_time_s)
+        _non_negative("attitude_disturbance_limit_rad_s2",
+                      self.attitude_disturbance_limit_rad_s2)
 
     @property
     def dt_s(self) -> float:
@@ -271,6 +300,46 @@ class _Command:
     thrust_normalised: float
 
 
+@dataclass(frozen=True, slots=True)
+class _StepConstants:
+    """The numbers :meth:`Vehicle.before_physics_step` reads every step, taken out of the
+    (frozen) :class:`VehicleConfig` once: the per-step path runs 1000 times a simulated second,
+    and the nested attribute and property look-ups (``cfg.attitude.kp_rpy_per_s2``,
+    ``cfg.moment``, ``cfg.nominal_voltage_v``, ``battery.open_circuit_voltage_v()``) cost as
+    much as the arithmetic. Each value is the one those expressions give, so the step computes
+    the same bits."""
+
+    config: VehicleConfig  # the config these were taken from
+    gains: tuple[float, float, float, float, float, float]  # kp r, p, y; kd r, p, y
+    tilt_rad: float
+    thrust_low: float
+    thrust_high: float
+    mass_kg: float
+    moment_kg_m2: float
+    kt_nominal_m_s2: float
+    nominal_voltage_v: float
+    delay_steps: int
+    # Battery: idle and per-newton current, 3600 × capacity, cells, the cell's empty voltage,
+    # its full − empty span, the internal resistance.
+    battery: tuple[float, float, float, int, float, float, float]
+
+    @classmethod
+    def of(cls, cfg: VehicleConfig) -> _StepConstants:
+        bat = cfg.battery
+        return cls(
+            cfg, (*cfg.attitude.kp_rpy_per_s2, *cfg.attitude.kd_rpy_per_s),
+            cfg.max_tilt_command_rad, cfg.thrust_range[0], cfg.thrust_range[1], cfg.mass_kg,
+            cfg.moment, cfg.kt_nominal_m_s2, cfg.nominal_voltage_v, cfg.command_delay_steps,
+            (bat.idle_current_a, bat.current_per_thrust_a_n, 3600.0 * bat.capacity_ah,
+             bat.cells, bat.cell_empty_v, bat.cell_full_v - bat.cell_empty_v,
+             bat.internal_resistance_ohm))
+
+
+# pymunk's Body routes every attribute assignment through a Python-level ``__setattr__`` (its
+# typing mix-in); calling the property's setter directly is the same C call without that layer.
+_set_torque: Callable[[pymunk.Body, float], None] = vars(pymunk.Body)["torque"].fset
+
+
 class Vehicle:
     """A planar quadrotor in a pymunk space, with its autopilot, battery and IMU.
 
@@ -300,6 +369,14 @@ class Vehicle:
         space.add(self.body, self.shape)
 
         self._step_index = 0
+        tau = cfg.attitude_observer_time_s
+        self._observer_gain = self.dt_s / (tau + self.dt_s) if tau > 0.0 else 0.0
+        self._disturbance_limit = cfg.attitude_disturbance_limit_rad_s2
+        self._pitch_disturbance = 0.0  # rad/s², the observer's estimate
+        self._pitch_acc_applied = 0.0  # the pitch acceleration the last step's torque asked
+        self._pitch_rate_before = 0.0  # the pitch rate at the start of the last step
+        self._inv_dt = 1.0 / self.dt_s
+        self._constants = _StepConstants.of(cfg)
         self.armed = cfg.armed_at_start
         self.sdk_mode = cfg.sdk_mode_at_start
         # Battery.
@@ -319,9 +396,13 @@ class Vehicle:
         self._yaw_rad = cfg.start_yaw_rad
         self._yaw_rate_rad_s = 0.0
         self._yaw_command_rad = cfg.start_yaw_rad
-        # The world-frame acceleration of the last physics step (from the velocity change).
-        self._accel_world_m_s2 = (0.0, 0.0)
-        self._velocity_before = (0.0, 0.0)
+        # The body velocity before and after the last physics step; the world-frame
+        # acceleration of that step (for the IMU) is their difference over dt, worked out
+        # when it is read (:attr:`_accel_world_m_s2`). The velocity after the step is read
+        # then too (None until): nothing touches the body between a step and the next one,
+        # and the IMU is read once per mission tick, not once per physics step.
+        self._velocity_before: tuple[float, float] = (0.0, 0.0)
+        self._velocity_after: tuple[float, float] | None = (0.0, 0.0)
         # IMU bias: fixed per seed.
         if cfg.imu.attitude_bias_rad is not None:
             self.attitude_bias_rad: tuple[float, float] = (
@@ -334,6 +415,13 @@ class Vehicle:
             self.attitude_bias_rad = (float(magnitudes[0] * signs[0]),
                                       float(magnitudes[1] * signs[1]))
         self._imu_cache: ImuSample | None = None
+        #: An optional force on the body's centre of mass for each physics step, such as air
+        #: drag: called by :meth:`before_physics_step` as ``external_force(step_index, vx,
+        #: vz)`` with the body velocity at the start of the step (which it reads anyway) and
+        #: returning the world-frame (x, z) force in N, applied together with the thrust in
+        #: one pymunk call. A world loop that would otherwise read the velocity, the position
+        #: and apply the force itself every step saves about 2 µs a step (docs/vehicle.md).
+        self.external_force: ExternalForce | None = None
 
     # ------------------------------------------------------------------ commands
 
@@ -358,6 +446,18 @@ class Vehicle:
     def disarm(self) -> None:
         """Motors off: no thrust, no attitude torque (in the air the vehicle falls)."""
         self.armed = False
+
+    def trim_pitch(self, external_torque_n_m: float) -> None:
+        """Start the autopilot's disturbance observer at a steady external torque (pymunk's
+        sign: counter-clockwise positive), as on a vehicle that was already hovering with it:
+        a simulation that starts in the air with its arm's weight to one side does not begin
+        with a transient."""
+        if self._observer_gain <= 0.0:
+            return
+        # pymunk's counter-clockwise torque is a negative pitch acceleration.
+        d = -_finite("external_torque_n_m", external_torque_n_m) / self.config.moment
+        limit = self._disturbance_limit
+        self._pitch_disturbance = max(-limit, min(limit, d))
 
     def set_battery_percent(self, percent: float) -> None:
         """Set the state of charge (a battery-drop fault, or the original's setBatteryPercent,
@@ -399,69 +499,127 @@ class Vehicle:
     def before_physics_step(self) -> None:
         """Autopilot and battery for one step: take the delayed command, apply thrust and the
         attitude torque to the body, advance roll, yaw and the charge."""
-        cfg = self.config
+        # This runs every physics step (1 kHz), so it works on locals and on the constants of
+        # :class:`_StepConstants`; the equations and their order of operations are those of
+        # docs/vehicle.md, unchanged (min/max clamps are written as comparisons, which pick
+        # the same value).
+        k = self._constants
+        if k.config is not self.config:  # the config was replaced: take its numbers again
+            k = self._constants = _StepConstants.of(self.config)
         dt = self.dt_s
         body = self.body
+        velocity = self._velocity_before = body.velocity  # (forces do not change it)
+        external = self.external_force
         if self.sdk_mode:
             incoming = self._sdk_command
         else:
             incoming = self._hold_command()
-        if cfg.command_delay_steps:
-            self._fifo.append(incoming)
-            cmd = self._fifo.popleft()
+        if k.delay_steps:
+            fifo = self._fifo
+            fifo.append(incoming)
+            cmd = fifo.popleft()
         else:
             cmd = incoming
         self._applied = cmd
-        kp_roll, kp_pitch, kp_yaw = cfg.attitude.kp_rpy_per_s2
-        kd_roll, kd_pitch, kd_yaw = cfg.attitude.kd_rpy_per_s
-        tilt = cfg.max_tilt_command_rad
-        if self.armed:
-            low, high = cfg.thrust_range
-            u = min(max(cmd.thrust_normalised, low), high)
-            thrust_n = cfg.mass_kg * self.thrust_gain_m_s2 * u
-            roll_cmd = min(max(cmd.roll_rad, -tilt), tilt)
-            pitch_cmd = min(max(cmd.pitch_rad, -tilt), tilt)
+        armed = self.armed
+        if armed:
+            kp_roll, kp_pitch, kp_yaw, kd_roll, kd_pitch, kd_yaw = k.gains
+            tilt = k.tilt_rad
+            u = cmd.thrust_normalised
+            if u < k.thrust_low:
+                u = k.thrust_low
+            elif u > k.thrust_high:
+                u = k.thrust_high
+            ratio = self._voltage_v / k.nominal_voltage_v  # kt now, as thrust_gain_m_s2
+            thrust_n = k.mass_kg * (k.kt_nominal_m_s2 * ratio * ratio) * u
+            roll_cmd = cmd.roll_rad
+            if roll_cmd < -tilt:
+                roll_cmd = -tilt
+            elif roll_cmd > tilt:
+                roll_cmd = tilt
+            pitch_cmd = cmd.pitch_rad
+            if pitch_cmd < -tilt:
+                pitch_cmd = -tilt
+            elif pitch_cmd > tilt:
+                pitch_cmd = tilt
             pitch = -body.angle
             pitch_rate = -body.angular_velocity
-            pitch_acc = kp_pitch * (pitch_cmd - pitch) - kd_pitch * pitch_rate
+            # The autopilot's disturbance observer (VehicleConfig.attitude_observer_time_s):
+            # the pitch acceleration of the last step against the one its torque asked for
+            # is the disturbance (the arm's weight, a contact), low-passed and cancelled.
+            if self._observer_gain > 0.0:
+                measured = (pitch_rate - self._pitch_rate_before) * self._inv_dt
+                d = self._pitch_disturbance
+                d += self._observer_gain * (measured - self._pitch_acc_applied - d)
+                limit = self._disturbance_limit
+                d = self._pitch_disturbance = limit if d > limit else -limit if d < -limit \
+                    else d
+            else:
+                d = 0.0
+            pitch_acc = kp_pitch * (pitch_cmd - pitch) - kd_pitch * pitch_rate - d
+            self._pitch_acc_applied = pitch_acc
+            self._pitch_rate_before = pitch_rate
             # pymunk's angle is −pitch; the torque uses the vehicle's own moment, so an
             # attached payload (more inertia) slows the response as it would on the real one.
-            body.torque = body.torque - cfg.moment * pitch_acc
-            if thrust_n > 0.0:
+            _set_torque(body, body.torque - k.moment_kg_m2 * pitch_acc)
+            if external is not None:
+                self._apply_with_external(external, velocity, -pitch, thrust_n)
+            elif thrust_n > 0.0:
                 body.apply_force_at_local_point((0.0, thrust_n), (0.0, 0.0))
             roll_acc = kp_roll * (roll_cmd - self._roll_rad) - kd_roll * self._roll_rate_rad_s
-            self._yaw_command_rad += cmd.yaw_rate_rad_s * dt
-            yaw_acc = (kp_yaw * (self._yaw_command_rad - self._yaw_rad)
-                       + kd_yaw * (cmd.yaw_rate_rad_s - self._yaw_rate_rad_s))
+            yaw_rate_cmd = cmd.yaw_rate_rad_s
+            yaw_cmd = self._yaw_command_rad = self._yaw_command_rad + yaw_rate_cmd * dt
+            yaw_acc = (kp_yaw * (yaw_cmd - self._yaw_rad)
+                       + kd_yaw * (yaw_rate_cmd - self._yaw_rate_rad_s))
         else:
             thrust_n = 0.0
             roll_acc = yaw_acc = 0.0
+            self._pitch_disturbance = 0.0  # motors off: the observer starts again
+            self._pitch_acc_applied = 0.0
+            self._pitch_rate_before = -body.angular_velocity
+            if external is not None:
+                self._apply_with_external(external, velocity, body.angle, 0.0)
         # Semi-implicit Euler, as pymunk integrates the pitch.
-        self._roll_rate_rad_s += roll_acc * dt
-        self._roll_rad += self._roll_rate_rad_s * dt
-        self._yaw_rate_rad_s += yaw_acc * dt
-        self._yaw_rad += self._yaw_rate_rad_s * dt
+        roll_rate = self._roll_rate_rad_s = self._roll_rate_rad_s + roll_acc * dt
+        self._roll_rad += roll_rate * dt
+        yaw_rate = self._yaw_rate_rad_s = self._yaw_rate_rad_s + yaw_acc * dt
+        self._yaw_rad += yaw_rate * dt
         self._thrust_n = thrust_n
         # Battery: the current this step draws, then the voltage kt sees next step (the
         # voltage lags one step so thrust, current and voltage need no simultaneous solve).
-        bat = cfg.battery
-        current = (bat.idle_current_a + bat.current_per_thrust_a_n * thrust_n) if self.armed \
-            else 0.0
+        idle_a, a_per_n, amp_seconds, cells, empty_v, span_v, resistance = k.battery
+        current = (idle_a + a_per_n * thrust_n) if armed else 0.0
         self._current_a = current
-        self._charge_fraction = max(
-            0.0, self._charge_fraction - current * dt / (3600.0 * bat.capacity_ah))
-        self._voltage_v = self._loaded_voltage_v()
-        velocity = body.velocity
-        self._velocity_before = (velocity.x, velocity.y)
+        charge = self._charge_fraction - current * dt / amp_seconds
+        charge = self._charge_fraction = charge if charge > 0.0 else 0.0
+        # as _loaded_voltage_v(): open-circuit voltage at the charge, less the sag
+        self._voltage_v = cells * (empty_v + span_v * charge) - current * resistance
+
+    def _apply_with_external(self, external: ExternalForce, velocity: tuple[float, float],
+                             angle: float, thrust_n: float) -> None:
+        """:attr:`external_force` for this step and the thrust, in one force on the body:
+        the external force turned into body axes (pymunk's angle ``angle``: body x is
+        (cos, sin), body up is (−sin, cos)), plus the thrust along body up."""
+        fx, fz = external(self._step_index, velocity[0], velocity[1])
+        c, s = math.cos(angle), math.sin(angle)
+        self.body.apply_force_at_local_point((c * fx + s * fz, thrust_n + (c * fz - s * fx)),
+                                             (0.0, 0.0))
 
     def after_physics_step(self) -> None:
-        """Record the step's acceleration (for the IMU) and advance the clock."""
-        velocity = self.body.velocity
-        vx0, vz0 = self._velocity_before
-        inv_dt = 1.0 / self.dt_s
-        self._accel_world_m_s2 = ((velocity.x - vx0) * inv_dt, (velocity.y - vz0) * inv_dt)
+        """Advance the clock; the step's velocity change (for the IMU) is taken when read."""
+        self._velocity_after = None
         self._step_index += 1
         self._imu_cache = None
+
+    @property
+    def _accel_world_m_s2(self) -> tuple[float, float]:
+        """The world-frame (x, z) acceleration over the last physics step."""
+        if self._velocity_after is None:  # the first read since the step: the body's now
+            self._velocity_after = self.body.velocity
+        vx0, vz0 = self._velocity_before
+        vx1, vz1 = self._velocity_after
+        inv_dt = self._inv_dt
+        return (vx1 - vx0) * inv_dt, (vz1 - vz0) * inv_dt
 
     # ------------------------------------------------------------------ read-out
 
@@ -545,25 +703,25 @@ class Vehicle:
         # Body x = (cos θ, −sin θ), body z = (sin θ, cos θ) in world (x, z): R_y(θ)ᵀ.
         fz_world = az + GRAVITY_M_S2
         true_f = (cp * ax - sp * fz_world, 0.0, sp * ax + cp * fz_world)
-        noise = np.random.default_rng([self.seed, 1, self._step_index]).standard_normal(9)
+        # (as Python floats at once: indexing a numpy array nine times costs more than this)
+        n0, n1, n2, n3, n4, n5, n6, n7, n8 = _stream(
+            self.seed, 1, self._step_index).standard_normal(9).tolist()
         sa, satt, sg = cfg.accel_noise_std_m_s2, cfg.attitude_noise_std_rad, \
             cfg.gyro_noise_std_rad_s
-        f = (true_f[0] + sa * float(noise[0]), true_f[1] + sa * float(noise[1]),
-             true_f[2] + sa * float(noise[2]))
+        f = (true_f[0] + sa * n0, true_f[1] + sa * n1, true_f[2] + sa * n2)
         # R^T a = f + R^T g; gravity in body axes is R_y(θ)ᵀ (0, 0, −g) = (g sin θ, 0, −g cos θ).
         body_accel = (f[0] + GRAVITY_M_S2 * sp, f[1], f[2] - GRAVITY_M_S2 * cp)
-        roll, _, yaw = self.attitude_rad
-        roll_rate, pitch_rate, yaw_rate = self.attitude_rate_rad_s
+        pitch_rate = -self.body.angular_velocity
+        bias_roll, bias_pitch = self.attitude_bias_rad
         sample = ImuSample(
             t_s=self.time_s,
             specific_force_m_s2=f,
             body_accel_m_s2=body_accel,
-            roll_rad=roll + self.attitude_bias_rad[0] + satt * float(noise[3]),
-            pitch_rad=pitch + self.attitude_bias_rad[1] + satt * float(noise[4]),
-            yaw_rad=yaw + satt * float(noise[5]),
-            angular_velocity_rad_s=(roll_rate + sg * float(noise[6]),
-                                    pitch_rate + sg * float(noise[7]),
-                                    yaw_rate + sg * float(noise[8])),
+            roll_rad=self._roll_rad + bias_roll + satt * n3,
+            pitch_rad=pitch + bias_pitch + satt * n4,
+            yaw_rad=self._yaw_rad + satt * n5,
+            angular_velocity_rad_s=(self._roll_rate_rad_s + sg * n6, pitch_rate + sg * n7,
+                                    self._yaw_rate_rad_s + sg * n8),
         )
         self._imu_cache = sample
         return sample
@@ -593,5 +751,6 @@ class Vehicle:
         return (float(self._step_index), b.position.x, b.position.y, b.angle, b.velocity.x,
                 b.velocity.y, b.angular_velocity, self._roll_rad, self._roll_rate_rad_s,
                 self._yaw_rad, self._yaw_rate_rad_s, self._yaw_command_rad,
+                self._pitch_disturbance, self._pitch_acc_applied, self._pitch_rate_before,
                 self._charge_fraction, self._voltage_v, self._current_a, self._thrust_n,
                 *self._accel_world_m_s2)
