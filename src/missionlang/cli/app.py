@@ -10,6 +10,7 @@ from missionlang import __version__
 from missionlang.cli import (  # one module per command
     behaviors_cmd,
     campaign_cmd,
+    graph_cmd,
     lint_cmd,
     run_cmd,
     schema_cmd,
@@ -47,6 +48,7 @@ run_cmd.register(app)
 behaviors_cmd.register(app)
 test_cmd.register(app)
 campaign_cmd.register(app)
+graph_cmd.register(app)
 
 
 INTERNAL_ERROR = 3
