@@ -136,6 +136,11 @@ _PAD_AHEAD_M = 0.70
 _PAD_MARKER_SIDE_M = 0.10
 _PAD_THICKNESS_M = 0.002
 _PAYLOAD_SIDE_M = 0.06  # the sensor payload's box (mine)
+# The fastest the pad and a plate can close on each other (mine: the vehicle's 2.5 m/s, the arm's
+# 0.7 rad/s over 55 cm and a falling package, with room to spare), and a margin: within this
+# reach of a plate, the gripper is checked after every physics step.
+_REACH_SPEED_M_S = 8.0
+_REACH_MARGIN_M = 0.05
 _MARKER_LOSS_S = 1.0  # a random marker loss (world file) lasts this long (mine)
 _DEPTH_RATE_HZ = 5.0  # the depth sensor's frame rate (mine)
 _DEPTH_MAX_POINTS = 200  # depth.points is thinned to at most this many (mine)
@@ -351,6 +356,7 @@ class SimAdapter(Adapter):
         self.wind = WindModel(WindConfig(steady_m_s=(w.wind.x_m_s, w.wind.z_m_s),
                                          gust_std_m_s=w.wind.gust_std_m_s),
                               seed=noise_seed ^ _WIND_SEED_SALT)
+        self._drag_at, self._dt_s = self.wind.drag_at, self.vehicle.dt_s
         self.vehicle.external_force = self._air_force
         self.controller = AccelerationController(SIM_CONTROLLER_CONFIG)
         self.thrust_gain = ThrustGainEstimator()
@@ -520,24 +526,46 @@ class SimAdapter(Adapter):
         space, dt = self.space, v.dt_s
         before, after = v.before_physics_step, v.after_physics_step
         gripper, adhesive = self.gripper, self.adhesive
-        update = gripper.update
+        # The gripper's check after every step, only where the pad could reach a plate before
+        # the next tick (it is far from every plate nearly all the time; see _gripper_near).
+        update = gripper.update if self._gripper_near(target - v.step_index) else None
         for k in range(v.step_index, target):
             if k >= self._next_change:
                 self._fault_changes(k)
             before()
             space.step(dt)
             after()
-            update()
+            if update is not None:
+                update()
             if adhesive is not None:
                 adhesive.update()
             if self._grasp_watch is not None and gripper.attach_attempts != self._grasp_watch:
                 self._grasp_watch = None  # the one attempt it was to spoil is made
                 gripper.config = self._gripper_config
 
+    def _gripper_near(self, steps: int) -> bool:
+        """Whether the pad could touch a mating plate within the next ``steps`` physics steps:
+        attached, or within ``_REACH_SPEED_M_S`` times that time (plus the plate's half width,
+        the pad and a margin) of a plate's centre. Farther, every check of those steps would
+        find the switch open, which it already is (the last check, at this same moment, was
+        just as far), so skipping them changes nothing."""
+        g = self.gripper
+        if g.attached or g.switch_pressed:
+            return True
+        tip_x, tip_z = g.tip_world_m()
+        travel = _REACH_SPEED_M_S * steps * self.vehicle.dt_s + _REACH_MARGIN_M \
+            + g.config.pad_radius_m
+        for plate in g.plates:
+            c = plate.body.local_to_world(plate.center_local_m)
+            reach = travel + plate.width_m / 2
+            if (c.x - tip_x) ** 2 + (c.y - tip_z) ** 2 <= reach * reach:
+                return True
+        return False
+
     def _air_force(self, k: int, vx: float, vz: float) -> tuple[float, float]:
         """The vehicle's ``external_force`` hook for physics step ``k``: the wind's drag at
         the body's velocity, plus the ``external_force`` faults' push (N, world x and z)."""
-        fx, fz = self.wind.drag_n(k * self.vehicle.dt_s, (vx, vz))
+        fx, fz = self._drag_at(k * self._dt_s, vx, vz)
         ex, ez = self._external_n
         return fx + ex, fz + ez
 

@@ -65,6 +65,10 @@ class WindModel:
                       cfg.gust_std_m_s * self._rng.gauss(0.0, 1.0))
         self.extra_m_s = (0.0, 0.0)  # injected gusts (the wind_gust fault)
         self._half_rho_cda = 0.5 * AIR_DENSITY_KG_M3 * cfg.drag_area_m2
+        self._linear = cfg.linear_drag_kg_s
+        self._cached_block = -2  # drag_at's: the block of its air velocity, and that velocity
+        self._cached_extra = self.extra_m_s
+        self._cached_air = (0.0, 0.0)
 
     def air_velocity_m_s(self, t_s: float) -> tuple[float, float]:
         """The air velocity at ``t_s`` (call with non-decreasing times)."""
@@ -84,7 +88,17 @@ class WindModel:
 
     def drag_n(self, t_s: float, velocity_m_s: tuple[float, float]) -> tuple[float, float]:
         """The drag force on a body moving at ``velocity_m_s`` through the air at ``t_s``."""
-        ax, az = self.air_velocity_m_s(t_s)
-        rx, rz = ax - velocity_m_s[0], az - velocity_m_s[1]
-        k = self.config.linear_drag_kg_s + self._half_rho_cda * math.sqrt(rx * rx + rz * rz)
+        return self.drag_at(t_s, velocity_m_s[0], velocity_m_s[1])
+
+    def drag_at(self, t_s: float, vx: float, vz: float) -> tuple[float, float]:
+        """:meth:`drag_n` without the tuple (it runs every physics step): the air velocity is
+        worked out again only when ``t_s`` enters a new gust block, or the injected gust
+        changed."""
+        block = math.floor(t_s / self.config.update_period_s + 1e-9)
+        if block != self._cached_block or self.extra_m_s is not self._cached_extra:
+            self._cached_air = self.air_velocity_m_s(t_s)
+            self._cached_block, self._cached_extra = block, self.extra_m_s
+        ax, az = self._cached_air
+        rx, rz = ax - vx, az - vz
+        k = self._linear + self._half_rho_cda * math.sqrt(rx * rx + rz * rz)
         return k * rx, k * rz
