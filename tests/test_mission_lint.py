@@ -134,3 +134,12 @@ def test_pre_commit_hooks_run_the_two_commands() -> None:
         args = hook["entry"].split()[1:]  # what pre-commit runs, on the shipped missions
         result = CliRunner().invoke(app, [*args, str(REPO / "missions" / "preflight.yaml")])
         assert result.exit_code == 0, result.output
+
+
+def test_a_give_up_target_that_leads_back_is_an_unbounded_loop() -> None:
+    text = dict(((c, k), t) for c, k, t in EXAMPLES)[("L005", "passes")]
+    looping = text.replace("retry: {max: 3, then: done}", "retry: {max: 3, then: resetting}")
+    result = compile_text(looping, name="example.yaml")
+    assert result.mission is not None
+    (finding,) = [d for d in lint_mission(result.mission) if d.code == "L005"]
+    assert "gives up to resetting, which leads back (resetting → trying)" in finding.message

@@ -70,6 +70,7 @@ class _Edge:
     label: str  # how it is written: "outcome 'lost'", "after 5 s", "interrupt 0"
     transition: ir.Transition | None  # None for interrupts and implicit edges
     implicit: bool = False  # abort / S12 fallback to safe_state
+    give_up: bool = False  # a retry's 'then' edge (it resets the counter, S16)
 
 
 class _Model:
@@ -133,7 +134,8 @@ class _Model:
     def _transition_edges(self, t: ir.Transition) -> Iterator[_Edge]:
         yield _Edge(self.enter(t.target), _trigger_text(t), t)
         if t.retry is not None:
-            yield _Edge(self.enter(t.retry.then), _trigger_text(t) + " (retries used up)", t)
+            yield _Edge(self.enter(t.retry.then), _trigger_text(t) + " (retries used up)", t,
+                        give_up=True)
 
     def reach(self, start: str, *, explicit_only: bool = False,
               skip: frozenset[str] = frozenset()) -> dict[str, tuple[str, str] | None]:
@@ -145,7 +147,7 @@ class _Model:
             for e in self.edges[leaf]:
                 if explicit_only and e.implicit:
                     continue
-                if e.transition is not None and e.transition.id in skip:
+                if e.transition is not None and e.transition.id in skip and not e.give_up:
                     continue
                 if e.target_leaf not in parents:
                     parents[e.target_leaf] = (leaf, e.label)
@@ -302,7 +304,22 @@ def _unbounded_recovery(model: _Model, reached: Mapping[str, tuple[str, str] | N
     bounded = frozenset(t.id for t in model.m.transitions() if t.retry is not None)
     component = _components(model, bounded)
     for t in model.m.transitions():
-        if not t.recovery or t.retry is not None:
+        if t.recovery and t.retry is not None:
+            # Its bound holds only if giving up does not lead back: the 'then' edge resets the
+            # counter (S16), so a way back from there to the source repeats it for ever.
+            then = model.enter(t.retry.then)
+            back = [leaf for leaf in model.leaves if t.source in model.chain(leaf)
+                    and component[leaf] == component[then]]
+            if back:
+                ahead = model.reach(then, explicit_only=True, skip=bounded)
+                out.append(_finding(
+                    "L005", t.origin, f"recovery edge {t.source} → {t.target} gives up to "
+                    f"{t.retry.then}, which leads back ({model.path_text(ahead, back[0])}): "
+                    "each time round its retry count starts again",
+                    "give up to a state that does not lead back (land, a final state), or "
+                    "bound the way back"))
+            continue
+        if not t.recovery:
             continue
         target = model.enter(t.target)
         # It can repeat when its target leads back to a leaf inside its source: the two are
@@ -323,8 +340,8 @@ def _unbounded_recovery(model: _Model, reached: Mapping[str, tuple[str, str] | N
 def _components(model: _Model, skip: frozenset[str]) -> dict[str, int]:
     """Strongly connected components (Tarjan's algorithm, iterative) of the leaves over the
     mission's own edges, leaving out the transitions in ``skip``."""
-    graph = {leaf: [e.target_leaf for e in edges if not e.implicit
-                    and not (e.transition is not None and e.transition.id in skip)]
+    graph = {leaf: [e.target_leaf for e in edges if not e.implicit and not (
+                        e.transition is not None and e.transition.id in skip and not e.give_up)]
              for leaf, edges in model.edges.items()}
     index: dict[str, int] = {}
     low: dict[str, int] = {}
