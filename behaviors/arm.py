@@ -23,6 +23,12 @@ both driven by a proportional joint-velocity law (``arm_joint_velocity``, within
 
 Moving an unpowered arm fails with ``unpowered`` (the original's "arm disabled" Abort); any
 motion not done within ``timeout`` fails with ``timed_out``.
+
+In the air (``autopilot.armed``) the behavior also holds the vehicle where the state began, with
+the flight behaviors' controller (:class:`~missionlang_behaviors._flight.ReferenceFlight`), as
+the original's UAV controller kept flying while its arm states ran: a fold before landing
+must not leave the vehicle drifting on the last command of the state before. On the ground
+(disarmed) it commands no flight at all.
 """
 
 from __future__ import annotations
@@ -39,6 +45,13 @@ from missionlang.behavior import (
     params_object,
     quantity_param,
 )
+from missionlang_behaviors._flight import (
+    FLIGHT_READS,
+    ReferenceFlight,
+    flight_publishes,
+    position,
+    reference_to,
+)
 
 if TYPE_CHECKING:  # numpy loads when a pose is asked for, not when a mission compiles
     from missionlang.control.arm import PlanarArm
@@ -51,6 +64,9 @@ RIGHT_ANGLE_RAD = (math.pi / 2, -math.pi / 2)
 JOINT_GAIN_PER_S = 2.0
 MAX_JOINT_SPEED_RAD_S = 0.7  # aa §7.1 "max joint velocity 0.7"
 _HOLD: Mapping[str, Any] = {"arm_joint_velocity": [0.0, 0.0]}
+#: The hover the behavior holds in the air: a reference that stays where the state began.
+_HOLD_SPEED_M_S = 0.3
+_HOLD_DURATION_S = 1.0
 ACTIONS = ("fold", "right_angle", "pose", "power_on", "power_off")
 
 
@@ -87,7 +103,8 @@ class Arm(Behavior):
     })
     success_outcomes = ("done",)
     failure_outcomes = ("unpowered", "unreachable", "timed_out")
-    reads = ("arm.powered", "arm.joint1", "arm.joint2")
+    reads = ("arm.powered", "arm.joint1", "arm.joint2", "autopilot.armed", *FLIGHT_READS)
+    publishes = flight_publishes("arm")
     can_block = False
 
     def __init__(self) -> None:
@@ -97,8 +114,16 @@ class Arm(Behavior):
         self._arm: PlanarArm | None = None
         self._deadline_s = 0.0
         self._stopped = False
+        self._flight: ReferenceFlight | None = None  # holding the vehicle, in the air
 
     def start(self, ctx: BehaviorContext, params: Mapping[str, Any], t: float) -> None:
+        self._flight = None
+        if ctx.signals.get("autopilot.armed") is True:
+            here = position(ctx.signals)
+            yaw = float(ctx.signals["pose.yaw"])
+            self._flight = ReferenceFlight()
+            self._flight.begin(t, reference_to(here, yaw, here, yaw, _HOLD_SPEED_M_S,
+                                               _HOLD_DURATION_S), "accel", ctx.signals)
         self._action = str(params["action"])
         self._deadline_s = t + float(params["timeout"])
         self._stopped = False
@@ -114,7 +139,14 @@ class Arm(Behavior):
             self._tolerance = float(params["joint_tolerance"])
 
     def step(self, ctx: BehaviorContext, t: float) -> StepResult:
-        signals = ctx.signals
+        result = self._arm_step(ctx.signals, t)
+        if self._flight is None:
+            return result
+        return StepResult(result.status, {**result.commands,
+                                          **self._flight.command(t, ctx.signals)},
+                          self._flight.estimates())
+
+    def _arm_step(self, signals: Mapping[str, Any], t: float) -> StepResult:
         powered = bool(signals["arm.powered"])
         if self._action in ("power_on", "power_off"):
             wanted = self._action == "power_on"

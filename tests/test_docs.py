@@ -31,3 +31,16 @@ def test_architecture_lists_every_module() -> None:
                 if p.name != "__init__.py"]
     missing = [str(m) for m in modules if f"`{m}`" not in text]
     assert missing == []
+
+
+def test_behaviors_reference_is_current() -> None:
+    """docs/behaviors.md is generated; regenerate it with
+    `missionlang behaviors --markdown > docs/behaviors.md`."""
+    from missionlang.cli.behaviors_cmd import _describe_safely, markdown_reference
+    from missionlang.registry import behaviors
+
+    registry = behaviors()
+    expected = markdown_reference([_describe_safely(registry, n) for n in registry.names()])
+    path = REPO / "docs" / "behaviors.md"
+    assert path.read_text(encoding="utf-8") == expected, (
+        "docs/behaviors.md is stale: run `missionlang behaviors --markdown > docs/behaviors.md`")

@@ -1,6 +1,7 @@
 # yaml-language-server: $schema=../../schemas/world.schema.json
 # The paper's pick-and-place set-up (section VI): packages of 120-170 g with AR markers and
-# magnetic mating plates on a table, sorted into marked slots of a two-board shelf.
+# magnetic mating plates on a table, sorted into marked slots of a three-board shelf (the top board
+# set back, so that in the planar world no slot's label hides another's from the vehicle).
 world: 1
 name: table_shelf
 description: Packages on a table, each with a marker and a mating plate, and a shelf with marked destination slots.
@@ -50,9 +51,9 @@ packages:
 
 shelf:
   slots:
-    - {marker_id: 21, x: 3.0 m, z: 1.0 m, width: 20 cm}    # top board
-    - {marker_id: 22, x: 3.3 m, z: 1.0 m, width: 20 cm}
     - {marker_id: 23, x: 3.0 m, z: 0.5 m, width: 20 cm}    # bottom board
+    - {marker_id: 21, x: 3.0 m, z: 1.0 m, width: 20 cm}    # middle board
+    - {marker_id: 22, x: 3.4 m, z: 1.5 m, width: 20 cm}    # top board, set back
 
 wind:
   x: {uniform: [-0.3 m/s, 0.3 m/s]}

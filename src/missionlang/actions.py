@@ -30,6 +30,9 @@ class ActionSpec:
     # The adapter commands the action sends, from its (compiled) argument: they go out with
     # the tick's commands, the running behavior's taking precedence on the same key.
     commands: Callable[[Any], Mapping[str, Any]] | None = field(default=None, compare=False)
+    # Turns the checked argument into what the interpreter gets (quantities to SI); raises
+    # ValueError (or UnitError) with a message for the user, which the compiler reports.
+    compile: Callable[[Any], Any] | None = field(default=None, compare=False)
 
 
 _IDENTIFIER = {"type": "string", "pattern": "^[A-Za-z_][A-Za-z0-9_]*$"}
@@ -41,6 +44,20 @@ def _release_commands(_: Any) -> Mapping[str, Any]:
 
 def _estimator_commands(arg: Any) -> Mapping[str, Any]:
     return {"estimator": dict(arg)}
+
+
+_LENGTH_OR_NUMBER = {"type": ["number", "string"]}
+
+
+def _arm_pose_compile(arg: Any) -> tuple[float, float]:
+    from missionlang.units import Dim, convert
+
+    metre = Dim(m=1)
+    return convert(arg["x"], metre), convert(arg["z"], metre)
+
+
+def _arm_pose_commands(arg: Any) -> Mapping[str, Any]:
+    return {"arm_cartesian": [arg[0], arg[1]]}
 
 
 CORE_ACTIONS: tuple[ActionSpec, ...] = (
@@ -66,6 +83,13 @@ CORE_ACTIONS: tuple[ActionSpec, ...] = (
                                "contact_force": {"enum": ["reset"]}}},
                examples=("- estimator: {thrust_gain: freeze, contact_force: reset}",),
                commands=_estimator_commands),
+    ActionSpec("arm_pose", "Send the arm's end effector to x (down from the shoulder) and z "
+               "(forward), in the arm frame, while the state's behavior flies: the command "
+               "arm_cartesian [x, z]; the arm holds it until told otherwise.",
+               {"type": "object", "required": ["x", "z"], "additionalProperties": False,
+                "properties": {"x": _LENGTH_OR_NUMBER, "z": _LENGTH_OR_NUMBER}},
+               examples=("- arm_pose: {x: 18 cm, z: 51 cm}",),
+               commands=_arm_pose_commands, compile=_arm_pose_compile),
 )
 
 

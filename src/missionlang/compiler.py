@@ -1124,6 +1124,14 @@ class _Compiler:
             arg = self.substitute(unit, arg, (*ipath, name)) if has_arg else None
             if arg is _Missing or not self.check_action(unit, spec, arg, has_arg, ipath):
                 continue
+            if spec.compile is not None:
+                try:
+                    arg = spec.compile(arg)
+                except (ValueError, UnitError) as exc:
+                    self.problems.add(unit, (*ipath, name), "ML315",
+                                      f"action '{name}': {getattr(exc, 'message', exc)}",
+                                      hint=getattr(exc, "hint", None))
+                    continue
             out.append(ir.Action(name, arg, self.origin(unit, ipath)))
         return tuple(out)
 

@@ -443,7 +443,7 @@ class SimAdapter(Adapter):
         plate = MatingPlate(body, (-side / 2, 0.0), side, (-1.0, 0.0))
         self.gripper.add_plate(plate)
         # The sensor starts in the magnet's hold (as the original's sensor-place task does).
-        self.gripper._attach(plate)
+        self.gripper.hold(plate)
         self.adhesive = AdhesivePayload(
             self.space, shape, self.wall_shape,
             AdhesionConfig(force_threshold_n=wall.payload.force_threshold_n,
@@ -528,7 +528,10 @@ class SimAdapter(Adapter):
         gripper, adhesive = self.gripper, self.adhesive
         # The gripper's check after every step, only where the pad could reach a plate before
         # the next tick (it is far from every plate nearly all the time; see _gripper_near).
-        update = gripper.update if self._gripper_near(target - v.step_index) else None
+        steps = target - v.step_index
+        update = gripper.update if self._gripper_near(steps) else None
+        if update is None and steps > 0:
+            gripper.idle(steps * dt)  # far from every plate for these steps
         for k in range(v.step_index, target):
             if k >= self._next_change:
                 self._fault_changes(k)

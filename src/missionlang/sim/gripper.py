@@ -46,6 +46,10 @@ class GripperConfig:
     # The magnet's holding force; inf holds whatever the arm can lift (mine).
     hold_force_n: float = math.inf
     friction: float = 0.8  # the pad on a plate (mine)
+    # After a release, the plate let go of is not attached again until the pad has been clear
+    # of it this long (mine): a package stuck to a wall springs back onto the pad after the
+    # polarity flip's push, and a magnet that re-grabbed it would tear it off again.
+    rearm_after_release_s: float = 0.2
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.tolerance_m) and 0.0 < self.tolerance_m <= MAX_TOLERANCE_M):
@@ -58,7 +62,8 @@ class GripperConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{name} must be positive, got {value!r}")
-        for name in ("contact_slop_m", "release_impulse_n_s", "friction"):
+        for name in ("contact_slop_m", "release_impulse_n_s", "friction",
+                     "rearm_after_release_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be non-negative, got {value!r}")
@@ -133,6 +138,8 @@ class MagneticGripper:
         self._resting: dict[int, tuple[MatingPlate, GripperConfig, float, float, float]] = {}
         self.attach_attempts = 0
         self.attach_failures = 0
+        self._released: MatingPlate | None = None  # let go of, in the hold-off after release
+        self._released_clear_s = 0.0
 
     def add_plate(self, plate: MatingPlate) -> None:
         self.plates.append(plate)
@@ -212,11 +219,16 @@ class MagneticGripper:
         if found is None:
             self._armed_for_attempt = True
             self._pressed_plate = None
+            if self._released is not None:
+                self.idle(self.space.current_time_step)
             return
         plate, along = found
         if plate is not self._pressed_plate:
             self._armed_for_attempt = True
         self._pressed_plate = plate
+        if plate is self._released:  # still springing back from the release: no new grip
+            self._released_clear_s = 0.0
+            return
         if not self._armed_for_attempt or abs(along) > self.config.tolerance_m:
             return
         self._armed_for_attempt = False
@@ -225,6 +237,23 @@ class MagneticGripper:
             self.attach_failures += 1
             return
         self._attach(plate)
+
+    def idle(self, seconds: float) -> None:
+        """The pad has been clear of every plate for ``seconds`` (a caller that skips
+        :meth:`update` while the pad is far from all plates says so here): the hold-off after a
+        release runs out."""
+        if self._released is None:
+            return
+        self._released_clear_s += seconds
+        if self._released_clear_s >= self.config.rearm_after_release_s:
+            self._released = None
+
+    def hold(self, plate: MatingPlate) -> None:
+        """Attach ``plate`` now, where it stands (a payload the vehicle starts holding)."""
+        if self._attached is not None:
+            raise RuntimeError("the gripper already holds a plate")
+        self._attach(plate)
+        self._switch = True
 
     def _attach(self, plate: MatingPlate) -> None:
         tip = self.body.local_to_world(self.tip_local_m)
@@ -249,6 +278,7 @@ class MagneticGripper:
         self._attached = None
         self._armed_for_attempt = False
         self._pressed_plate = plate
+        self._released, self._released_clear_s = plate, 0.0
         tip = self.body.local_to_world(self.tip_local_m)
         impulse = -plate.normal_world() * self.config.release_impulse_n_s
         plate.body.apply_impulse_at_world_point(impulse, tip)

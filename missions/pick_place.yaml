@@ -1,0 +1,294 @@
+# yaml-language-server: $schema=../schemas/mission.schema.json
+missionlang: 1
+name: pick_place
+description: >
+  The paper's pick-and-place (section VI, Fig. 6; the original's pick-place machine, aa §4.4)
+  with its fault-recovery loop. From the ground: fold the arm and take off (launch), ready the
+  arm, then for each package on the table: choose the closest one not yet on its slot
+  (waiting_for_pick; a shelf marker is never chosen), servo to the pre-pick pose over its marker
+  (pre_pick), poke until the magnet holds (pick), climb (reaching_post_pick_waypoint), servo to
+  its slot (pre_place), put it down and release (place), and fly back over the table
+  (reaching_post_place_waypoint, returning). When no package is left, fold the arm and land (touchdown).
+  Recovery: a lost marker or a grip that does not hold in time goes back over the table
+  (reset_visual_servoing) and tries again, each at most 'pick_retries' times; a placing that
+  fails tries again 'place_retries' times; a package dropped on the way is picked again. Safety:
+  the pilot's switch takes over at any time (manual_control) and hands back to hovering, a low
+  battery lands the vehicle, losing the arm's power goes to hovering until it comes back.
+  The original's quirks are fixed: no retry event is dropped (every failure has an edge and a
+  bound), low battery lands, take-off respects the pilot's switch, destination markers are never
+  picked, and an aborted pick releases the magnet.
+rate: 50 Hz
+adapter: sim
+params:
+  autonomous:
+    default: true
+    description: Raise its own take-off and pick decisions; --events and --interactive turn it off.
+  height: {default: 1.3 m, unit: m, min: 0.8 m, max: 3 m, description: Take-off and search height.}
+  home_x: {default: 0 m, unit: m, description: Where the vehicle lands at the end (x).}
+  search_x: {default: 0 m, unit: m, description: Where the vehicle looks for packages (x).}
+  search2_x: {default: 0.6 m, unit: m, description: The second pose to look from (x).}
+  search2_z: {default: 1.7 m, unit: m, min: 0.8 m, max: 3 m, description: The second pose to look from (z).}
+  carry_x: {default: 1.4 m, unit: m, description: Where to climb to with a package (x).}
+  carry_height: {default: 2.0 m, unit: m, min: 0.8 m, max: 3 m, description: Height to climb to with a package (the shelf's slot markers are in view from there).}
+  package_count: {default: 3, min: 1, description: How many packages the mission places before it counts as done.}
+  groups:
+    description: The place groups - each shelf slot's marker and the package markers that go there.
+    default:
+      - {destination: 21, packages: [11]}
+      - {destination: 22, packages: [12]}
+      - {destination: 23, packages: [13]}
+  grip_timeout: {default: 15 s, unit: s, min: 1 s, description: How long a pick may poke before it starts again.}
+  place_timeout: {default: 20 s, unit: s, min: 1 s, description: How long a placing may take before it starts again.}
+  pick_retries: {default: 3, min: 1, description: How many times a pick step starts again after a failure.}
+  place_retries: {default: 2, min: 1, description: How many times a placing starts again after a failure.}
+  min_battery: {default: 30 %, unit: '%', min: 0 %, max: 100 %, description: Below this charge the vehicle lands.}
+events:
+  takeoff: Take off (when not autonomous).
+  pick: Start picking (when not autonomous).
+  land: Stop and land.
+variables:
+  placed: 0
+  low_battery: false
+initial: landed
+safe_state: touchdown
+interrupts:
+  - when: not autopilot.sdk_mode
+    to: manual_control
+    except: [landed, manual_control, touchdown, done, aborted, landed_low_battery, landed_unfinished]
+    description: The pilot's switch takes the vehicle back in every state off the ground.
+  - when: battery.percent < $min_battery
+    to: touchdown
+    except: [landed, touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    do:
+      - set: {low_battery: true}
+      - log: low battery, landing
+    description: A low battery lands the vehicle (the original only raised an ignored abort).
+  - when: not arm.powered for 300 ms
+    to: hovering
+    except: [landed, launch, hovering, touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    do:
+      - release
+      - log: arm power lost, hovering
+    description: Without arm power nothing can be picked or placed; hover until it is back.
+states:
+  landed:
+    description: On the ground, motors off; take off when the pilot has handed over.
+    transitions:
+      - when: $autonomous and autopilot.sdk_mode and battery.percent >= $min_battery for 1 s
+        to: launch
+      - event: takeoff
+        when: autopilot.sdk_mode and battery.percent >= $min_battery
+        to: launch
+      - after: 10 min
+        to: aborted
+  launch:
+    use: lib/launch.yaml
+    with: {height: $height}
+    transitions:
+      - outcome: done
+        to: hovering
+      - outcome: failed
+        to: touchdown
+  hovering:
+    description: Hold position with the arm in its pick pose; go on picking when the arm is powered (or on 'pick').
+    enter:
+      - arm_pose: {x: 18 cm, z: 51 cm}
+    behavior: hover
+    transitions:
+      - when: $autonomous and arm.powered and gripper.engaged for 1 s
+        to: pre_place
+        description: Still holding a package (after a fault), so place it first.
+      - when: $autonomous and arm.powered and not gripper.engaged for 1 s
+        to: waiting_for_pick
+      - event: pick
+        when: arm.powered and not gripper.engaged
+        to: waiting_for_pick
+      - event: land
+        to: going_home
+      - outcome: diverged
+        to: touchdown
+      - after: 2 min
+        to: touchdown
+  waiting_for_pick:
+    description: Choose the closest visible package not yet on its slot (never a slot marker).
+    behavior: select_package
+    with: {groups: $groups, timeout: 3 s}
+    transitions:
+      - outcome: selected
+        to: pre_pick
+      - outcome: none_visible
+        to: searching
+        retry: {max: 1, then: going_home}
+        description: None in view; look from closer once, then land (none is left).
+  searching:
+    description: Look for packages from a second pose, closer to and higher over the table.
+    behavior: goto
+    with: {x: $search2_x, z: $search2_z}
+    transitions:
+      - outcome: reached
+        to: waiting_for_pick
+      - outcome: diverged
+        to: hovering
+      - after: 20 s
+        to: hovering
+  pre_pick:
+    description: Servo to the pre-pick pose over the package's marker.
+    behavior: visual_servo
+    with: {x: -0.65 m, z: 0.4 m, tolerance: 4 cm}
+    transitions:
+      - outcome: reached
+        to: pick
+      - outcome: lost
+        to: reset_visual_servoing
+        recovery: true
+        retry: {max: $pick_retries, then: touchdown}
+      - after: 20 s
+        to: reset_visual_servoing
+        recovery: true
+        retry: {max: $pick_retries, then: touchdown}
+  pick:
+    description: Poke the magnet onto the mating plate until the grip holds.
+    behavior: poke_grasp
+    transitions:
+      - outcome: grasped
+        to: reaching_post_pick_waypoint
+      - outcome: lost
+        to: reset_visual_servoing
+        recovery: true
+        retry: {max: $pick_retries, then: touchdown}
+      - after: $grip_timeout
+        to: reset_visual_servoing
+        recovery: true
+        retry: {max: $pick_retries, then: touchdown}
+        description: The grip timeout (the original's grip_timeout, with a bound on retries).
+  reset_visual_servoing:
+    description: Let go of anything half-held and fly back over the table to look again.
+    enter:
+      - release
+    behavior: goto
+    with: {x: $search_x, z: $height}
+    transitions:
+      - outcome: reached
+        to: waiting_for_pick
+      - outcome: diverged
+        to: hovering
+      - after: 20 s
+        to: hovering
+  reaching_post_pick_waypoint:
+    description: Climb with the package to where the slots are in view; the thrust-gain estimate adapts fast to its mass.
+    enter:
+      - estimator: {thrust_gain: pickup}
+    exit:
+      - estimator: {thrust_gain: default}
+    behavior: goto
+    with: {x: $carry_x, z: $carry_height}
+    transitions:
+      - outcome: reached
+        to: pre_place
+      - when: not gripper.engaged for 500 ms
+        to: reset_visual_servoing
+        recovery: true
+        retry: {max: $pick_retries, then: touchdown}
+        description: The package fell off the magnet; pick it again.
+      - outcome: diverged
+        to: hovering
+      - after: 20 s
+        to: hovering
+  pre_place:
+    description: Servo to the pre-place pose in front of the package's slot.
+    behavior: visual_servo
+    with: {target: destination, x: -0.9 m, z: 0.3 m, tolerance: 5 cm, lost_after: 4 s}
+    transitions:
+      - outcome: reached
+        to: place
+      - when: not gripper.engaged for 500 ms
+        to: reset_visual_servoing
+        recovery: true
+        retry: {max: $pick_retries, then: touchdown}
+      - outcome: lost
+        to: hovering
+        recovery: true
+        retry: {max: $place_retries, then: touchdown}
+        description: The slot is out of view; hover and try again (still holding the package).
+      - after: 25 s
+        to: hovering
+        recovery: true
+        retry: {max: $place_retries, then: touchdown}
+  place:
+    description: Put the package on its slot and release it.
+    behavior: place
+    transitions:
+      - outcome: placed
+        to: reaching_post_place_waypoint
+        do:
+          - set: {placed: "var.placed + 1"}
+      - outcome: lost
+        to: pre_place
+        recovery: true
+        retry: {max: $place_retries, then: touchdown}
+      - after: $place_timeout
+        to: pre_place
+        recovery: true
+        retry: {max: $place_retries, then: touchdown}
+  reaching_post_place_waypoint:
+    description: Back off from the shelf and up, clear of its boards and of the table.
+    behavior: waypoints
+    with: {points: [{x: -0.3 m, z: 0.5 m}], relative: true}
+    transitions:
+      - outcome: reached
+        to: returning
+      - outcome: diverged
+        to: hovering
+      - after: 20 s
+        to: hovering
+  returning:
+    description: Back over the table, to look for the next package.
+    behavior: goto
+    with: {x: $search_x, z: $height}
+    transitions:
+      - outcome: reached
+        to: waiting_for_pick
+      - outcome: diverged
+        to: hovering
+      - after: 25 s
+        to: hovering
+  going_home:
+    description: Back over the take-off point, clear of the table, to land there.
+    behavior: goto
+    with: {x: $home_x, z: $height}
+    transitions:
+      - outcome: reached
+        to: touchdown
+      - outcome: diverged
+        to: touchdown
+      - after: 30 s
+        to: touchdown
+  touchdown:
+    use: lib/touchdown.yaml
+    transitions:
+      - outcome: done
+        when: var.low_battery
+        to: landed_low_battery
+      - outcome: done
+        when: var.placed >= $package_count
+        to: done
+      - outcome: done
+        to: landed_unfinished
+      - outcome: failed
+        to: aborted
+  manual_control:
+    description: The pilot flies; back to hovering when the switch returns to SDK in the air.
+    transitions:
+      - when: autopilot.sdk_mode and pose.z > 0.5 m for 1 s
+        to: hovering
+      - when: autopilot.sdk_mode and pose.z <= 0.5 m for 1 s
+        to: landed
+  done:
+    final: success
+  aborted:
+    final: failure
+  landed_low_battery:
+    final: failure
+  landed_unfinished:
+    description: On the ground with packages left on the table.
+    final: failure
