@@ -64,3 +64,36 @@ def test_check_jsonschema_rejects_a_broken_mission(tmp_path: Path) -> None:
            str(bad)]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 1
+
+
+# Every shipped mission runs to its expected end in the sim with a fixed seed (lib/ files are
+# sub-missions; they run inside the missions that use them). preflight waits for an operator's
+# 'go', which an events script gives it.
+EXPECTED_END = {
+    "hover_land.yaml": ("success", "on_ground"),
+    "waypoint_tour.yaml": ("success", "on_ground"),
+    "visual_servo.yaml": ("success", "on_ground"),
+    "pick_place.yaml": ("success", "done"),
+    "pick_place_no_recovery.yaml": ("success", "done"),
+    "preflight.yaml": ("success", "ready"),
+}
+RUNNABLE = [p for p in MISSIONS if p.parent.name != "lib"]
+
+
+def test_every_runnable_mission_has_an_expected_end() -> None:
+    assert sorted(p.name for p in RUNNABLE) == sorted(EXPECTED_END)
+
+
+@pytest.mark.parametrize("path", RUNNABLE, ids=_id)
+def test_mission_runs_to_its_expected_end_in_the_sim(path: Path, tmp_path: Path) -> None:
+    from missionlang.adapters.sim import SimAdapter
+    from missionlang.runner import ScheduledEvent, run_mission
+
+    mission = compile_file(path).mission
+    assert mission is not None
+    script = [ScheduledEvent(5.0, "go")] if path.name == "preflight.yaml" else []
+    summary = run_mission(mission, SimAdapter(seed=0, rate_hz=mission.rate_hz),
+                          events_script=script, until_s=400.0)
+    assert (summary.outcome.value, summary.final_state) == EXPECTED_END[path.name], \
+        [(t["t"], t["from"], t["to"]) for t in summary.transitions]
+    assert not summary.faults
