@@ -76,6 +76,7 @@ EXPECTED_END = {
     "pick_place.yaml": ("success", "done"),
     "pick_place_no_recovery.yaml": ("success", "done"),
     "preflight.yaml": ("success", "ready"),
+    "sensor_place.yaml": ("success", "done"),
 }
 RUNNABLE = [p for p in MISSIONS if p.parent.name != "lib"]
 
@@ -92,8 +93,20 @@ def test_mission_runs_to_its_expected_end_in_the_sim(path: Path, tmp_path: Path)
     mission = compile_file(path).mission
     assert mission is not None
     script = [ScheduledEvent(5.0, "go")] if path.name == "preflight.yaml" else []
-    summary = run_mission(mission, SimAdapter(seed=0, rate_hz=mission.rate_hz),
-                          events_script=script, until_s=400.0)
+    world = Path(mission.world) if mission.world else None
+    adapter = SimAdapter(seed=0, world=world, rate_hz=mission.rate_hz)
+    summary = run_mission(mission, adapter, events_script=script, until_s=400.0)
     assert (summary.outcome.value, summary.final_state) == EXPECTED_END[path.name], \
         [(t["t"], t["from"], t["to"]) for t in summary.transitions]
     assert not summary.faults
+    if path.name == "sensor_place.yaml":  # the sensor stays on the wall after the release
+        assert adapter.adhesive is not None and adapter.adhesive.stuck
+        assert not adapter.gripper.attached
+    if path.name == "pick_place.yaml":  # every package on its slot's board
+        shelf = adapter.world_model.shelf
+        assert shelf is not None
+        for package, body in zip(adapter.world_model.packages, adapter.package_bodies,
+                                 strict=True):
+            slot = shelf.slot(package.destination)
+            assert abs(body.position.x - slot.x_m) < slot.width_m / 2
+            assert body.position.y == pytest.approx(slot.z_m + package.height_m / 2, abs=0.01)
