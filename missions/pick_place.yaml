@@ -65,7 +65,7 @@ interrupts:
     description: A low battery lands the vehicle (the original only raised an ignored abort).
   - when: not arm.powered for 300 ms
     to: hovering
-    except: [landed, launch, hovering, touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    except: [landed, launch, hovering, going_home, touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
     do:
       - release
       - log: arm power lost, hovering
@@ -141,11 +141,11 @@ states:
       - outcome: lost
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: touchdown}
+        retry: {max: $pick_retries, then: going_home}
       - after: 20 s
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: touchdown}
+        retry: {max: $pick_retries, then: going_home}
   pick:
     description: Poke the magnet onto the mating plate until the grip holds.
     behavior: poke_grasp
@@ -155,11 +155,11 @@ states:
       - outcome: lost
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: touchdown}
+        retry: {max: $pick_retries, then: going_home}
       - after: $grip_timeout
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: touchdown}
+        retry: {max: $pick_retries, then: going_home}
         description: The grip timeout (the original's grip_timeout, with a bound on retries).
   reset_visual_servoing:
     description: Let go of anything half-held and fly back over the table to look again.
@@ -188,7 +188,7 @@ states:
       - when: not gripper.engaged for 500 ms
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: touchdown}
+        retry: {max: $pick_retries, then: going_home}
         description: The package fell off the magnet; pick it again.
       - outcome: diverged
         to: hovering
@@ -204,16 +204,16 @@ states:
       - when: not gripper.engaged for 500 ms
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: touchdown}
+        retry: {max: $pick_retries, then: going_home}
       - outcome: lost
         to: hovering
         recovery: true
-        retry: {max: $place_retries, then: touchdown}
+        retry: {max: $place_retries, then: going_home}
         description: The slot is out of view; hover and try again (still holding the package).
       - after: 25 s
         to: hovering
         recovery: true
-        retry: {max: $place_retries, then: touchdown}
+        retry: {max: $place_retries, then: going_home}
   place:
     description: Put the package on its slot and release it.
     behavior: place
@@ -225,11 +225,11 @@ states:
       - outcome: lost
         to: pre_place
         recovery: true
-        retry: {max: $place_retries, then: touchdown}
+        retry: {max: $place_retries, then: going_home}
       - after: $place_timeout
         to: pre_place
         recovery: true
-        retry: {max: $place_retries, then: touchdown}
+        retry: {max: $place_retries, then: going_home}
   reaching_post_place_waypoint:
     description: Back off from the shelf and up, clear of its boards and of the table.
     behavior: waypoints

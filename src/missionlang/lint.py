@@ -138,7 +138,7 @@ class _Model:
                         give_up=True)
 
     def reach(self, start: str, *, explicit_only: bool = False,
-              skip: frozenset[str] = frozenset()) -> dict[str, tuple[str, str] | None]:
+              skip: frozenset[str] | None = None) -> dict[str, tuple[str, str] | None]:
         """Leaves reachable from ``start``, each with its predecessor and edge label."""
         parents: dict[str, tuple[str, str] | None] = {start: None}
         queue = deque([start])
@@ -147,8 +147,9 @@ class _Model:
             for e in self.edges[leaf]:
                 if explicit_only and e.implicit:
                     continue
-                if e.transition is not None and e.transition.id in skip and not e.give_up:
-                    continue
+                if skip is not None and (e.transition is None
+                                         or (e.transition.id in skip and not e.give_up)):
+                    continue  # the loop search (L005) follows the mission's own transitions
                 if e.target_leaf not in parents:
                     parents[e.target_leaf] = (leaf, e.label)
                     queue.append(e.target_leaf)
@@ -339,9 +340,11 @@ def _unbounded_recovery(model: _Model, reached: Mapping[str, tuple[str, str] | N
 
 def _components(model: _Model, skip: frozenset[str]) -> dict[str, int]:
     """Strongly connected components (Tarjan's algorithm, iterative) of the leaves over the
-    mission's own edges, leaving out the transitions in ``skip``."""
-    graph = {leaf: [e.target_leaf for e in edges if not e.implicit and not (
-                        e.transition is not None and e.transition.id in skip and not e.give_up)]
+    mission's own transitions, leaving out those in ``skip`` (their give-up edges stay) and the
+    interrupts: those are the safety policy, fired from outside (a pilot's switch), not a way
+    a retry loop closes by itself."""
+    graph = {leaf: [e.target_leaf for e in edges if e.transition is not None
+                    and not (e.transition.id in skip and not e.give_up)]
              for leaf, edges in model.edges.items()}
     index: dict[str, int] = {}
     low: dict[str, int] = {}
