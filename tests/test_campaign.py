@@ -405,3 +405,20 @@ def test_an_edited_mission_compiles_again_in_a_long_lived_worker(tmp_path: Path)
     assert run_trial(spec)["sim_time_s"] == pytest.approx(0.1)
     mission.write_text(text.replace("AFTER", "0.36 s"), encoding="utf-8")
     assert run_trial(spec)["sim_time_s"] == pytest.approx(0.36)
+
+
+def test_the_report_says_which_transitions_the_trials_ran(tmp_path: Path) -> None:
+    from missionlang.campaign.report import campaign_result, markdown, to_json
+
+    mission = str(Path(__file__).resolve().parents[1] / "missions" / "hover_land.yaml")
+    records = [record(0, [], "success", 0, 0.01)
+               | {"fired": ["landed#0", "hovering#0", "no_such#9"]}]
+    result = campaign_result(mission=mission, records=records, seed=0, workers=1,
+                             executor="local", wall_time_s=0.0, config={}, until_s=1.0,
+                             world=None, overrides={}, requested=1)
+    cover = result["coverage"]
+    assert cover is not None and cover["edges_covered"] == 2
+    detail = {e["id"]: e["count"] for e in cover["edges_detail"]}
+    assert detail["landed#0"] == 1 and detail["landed#1"] == 0
+    assert "## Transition coverage of hover_land" in markdown(result)
+    assert to_json(result)["coverage"]["edges_covered"] == 2

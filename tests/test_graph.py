@@ -35,7 +35,8 @@ MISSIONS = REPO / "missions"
 GOLDEN = Path(__file__).resolve().parent / "golden"
 REGEN = bool(os.environ.get("MISSIONLANG_REGEN_GOLDEN"))
 
-GOLDEN_MISSIONS = ("preflight", "pick_place")  # missions/<name>.yaml with tests/golden/<name>.dot and .mmd
+# missions/<name>.yaml with tests/golden/<name>.dot and .mmd
+GOLDEN_MISSIONS = ("preflight", "pick_place")
 
 
 def _shipped() -> list[Path]:

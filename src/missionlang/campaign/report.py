@@ -43,10 +43,27 @@ def campaign_result(*, mission: str, records: Sequence[Mapping[str, Any]], seed:
                     overrides: Mapping[str, str], requested: int,
                     interrupted: bool = False) -> dict[str, Any]:
     return {"mission": mission, "records": list(records), "summary": summarize(records),
+            "coverage": _coverage(mission, overrides, records),
             "seed": seed, "workers": workers, "executor": executor,
             "wall_time_s": wall_time_s, "config": dict(config), "until_s": until_s,
             "world": world, "overrides": dict(overrides), "requested": requested,
             "interrupted": interrupted}
+
+
+def _coverage(mission: str, overrides: Mapping[str, str],
+              records: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
+    """Which of the mission's transitions the trials ran (missionlang.coverage), or None when
+    the mission does not compile here."""
+    from missionlang.compiler import compile_file
+    from missionlang.coverage import Coverage
+
+    compiled = compile_file(mission, overrides=dict(overrides)).mission
+    if compiled is None:
+        return None
+    cover = Coverage(compiled)
+    for record in records:
+        cover.record(record.get("fired") or ())
+    return cover.to_json() | {"text": cover.text()}
 
 
 def _clean(value: Any) -> Any:
@@ -93,6 +110,7 @@ def _one(result: Mapping[str, Any]) -> dict[str, Any]:
         "world": result["world"],
         "overrides": result["overrides"],
         "metric_config": result["config"],
+        "coverage": {k: v for k, v in (result.get("coverage") or {}).items() if k != "text"},
         "per_trial": records,
     }
 
@@ -294,6 +312,12 @@ def markdown(result: Mapping[str, Any], compare: Mapping[str, Any] | None = None
         lines.append(f"Outcomes of {_name(res)}: {outcomes or 'none'}; retries "
                      f"{res['summary']['retries']}.")
         lines.append("")
+    for res in (result, compare):
+        if res is None or not res.get("coverage"):
+            continue
+        lines += [f"## Transition coverage of {_name(res)}", "",
+                  "Recovery edges first; NEVER marks an edge no trial took.", "", "```",
+                  res["coverage"]["text"], "```", ""]
     for res in (result, compare):
         if res is None:
             continue

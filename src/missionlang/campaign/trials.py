@@ -191,7 +191,8 @@ def _trial(spec: TrialSpec) -> dict[str, Any]:
     return {"outcome": summary.outcome.value, "final_state": summary.final_state,
             "reason": summary.reason, "sim_time_s": summary.sim_time_s,
             "ticks": summary.ticks, "faults": len(summary.faults), "error": None,
-            "metrics": metrics.to_json()}
+            "metrics": metrics.to_json(),
+            "fired": [str(t.get("transition", "")) for t in summary.transitions]}
 
 
 # ---------------------------------------------------------------------- progress
