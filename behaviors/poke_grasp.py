@@ -83,6 +83,10 @@ class PokeGrasp(Behavior):
                                exclusive_minimum=0.0, maximum=30.0),
         "lift": quantity_param("m", "How far the arm lifts the end effector (arm_x less this) "
                                "to test a grip", default=0.04, minimum=0.0, maximum=0.3),
+        "confirm": {"description": "Test a grip by stopping the poke and lifting (a magnet "
+                                   "that failed lets the switch open); false: the original's "
+                                   "check, the switch closed for 'hold' while poking, which a "
+                                   "failed attach can pass", "type": "boolean", "default": True},
         "lost_after": lost_after_param(2.0),
         "controller": controller_param(),
     })
@@ -121,7 +125,15 @@ class PokeGrasp(Behavior):
         track = servo.track
         assert track is not None
         engaged = bool(signals["gripper.engaged"])
-        if engaged and self._engaged_since is None:
+        if not p["confirm"]:
+            # The original's grip check (aa §4.4 monitorGrip): the switch closed for 'hold',
+            # poking on, nothing lifted. A magnet that failed while the pad presses on the
+            # plate passes it: the fault is found later, or not at all.
+            if engaged and self._engaged_since is None:
+                self._engaged_since = t
+            elif not engaged:
+                self._engaged_since = None
+        elif engaged and self._engaged_since is None:
             # The switch closed: stop poking and lift, the marker frame frozen.
             self._engaged_since = t
             track.frozen = True
@@ -137,7 +149,7 @@ class PokeGrasp(Behavior):
             servo.align(t, t - self._last_t, signals, 0.0, self._arm)
         self._last_t = t
         commands = servo.step(t, signals)
-        lift = float(p["lift"]) if self._engaged_since is not None else 0.0
+        lift = float(p["lift"]) if self._engaged_since is not None and p["confirm"] else 0.0
         commands["arm_cartesian"] = [float(p["arm_x"]) - lift, float(p["arm_z"])]
         status: Status | str = Status.RUNNING
         if self._engaged_since is not None:

@@ -29,7 +29,7 @@ params:
   search2_x: {default: 0.6 m, unit: m, description: The second pose to look from (x).}
   search2_z: {default: 1.7 m, unit: m, min: 0.8 m, max: 3 m, description: The second pose to look from (z).}
   carry_x: {default: 1.4 m, unit: m, description: Where to climb to with a package (x).}
-  carry_height: {default: 2.0 m, unit: m, min: 0.8 m, max: 3 m, description: Height to climb to with a package (the shelf's slot markers are in view from there).}
+  carry_height: {default: 2.1 m, unit: m, min: 0.8 m, max: 3 m, description: Height to climb to with a package (the shelf's slot markers are in view from there).}
   package_count: {default: 3, min: 1, description: How many packages the mission places before it counts as done.}
   groups:
     description: The place groups - each shelf slot's marker and the package markers that go there.

@@ -6,7 +6,9 @@ description: >
   recovery is worth (missionlang campaign missions/pick_place.yaml --compare
   missions/pick_place_no_recovery.yaml): every failure a recovery edge would retry goes to
   hovering instead, marks the run failed, and the vehicle flies home and lands, leaving the
-  packages not yet placed. The safety policy (pilot switch, low battery, arm power) is the same.
+  packages not yet placed. The pick trusts the gripper's switch as the original's did (no lift
+  test, so a failed attach passes as a grasp and is found only when the package is not there).
+  The safety policy (pilot switch, low battery, arm power) is the same.
 rate: 50 Hz
 adapter: sim
 params:
@@ -19,7 +21,7 @@ params:
   search2_x: {default: 0.6 m, unit: m, description: The second pose to look from (x).}
   search2_z: {default: 1.7 m, unit: m, min: 0.8 m, max: 3 m, description: The second pose to look from (z).}
   carry_x: {default: 1.4 m, unit: m, description: Where to climb to with a package (x).}
-  carry_height: {default: 2.0 m, unit: m, min: 0.8 m, max: 3 m, description: Height to climb to with a package (the shelf's slot markers are in view from there).}
+  carry_height: {default: 2.1 m, unit: m, min: 0.8 m, max: 3 m, description: Height to climb to with a package (the shelf's slot markers are in view from there).}
   package_count: {default: 3, min: 1, description: How many packages the mission places before it counts as done.}
   groups:
     description: The place groups - each shelf slot's marker and the package markers that go there.
@@ -139,8 +141,9 @@ states:
         do:
           - set: {failed: true}
   pick:
-    description: Poke the magnet onto the mating plate until the grip holds.
+    description: Poke the magnet onto the mating plate until the switch holds (the original's check, which a failed attach can pass).
     behavior: poke_grasp
+    with: {confirm: false}
     transitions:
       - outcome: grasped
         to: reaching_post_pick_waypoint

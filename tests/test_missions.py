@@ -74,7 +74,7 @@ EXPECTED_END = {
     "waypoint_tour.yaml": ("success", "on_ground"),
     "visual_servo.yaml": ("success", "on_ground"),
     "pick_place.yaml": ("success", "done"),
-    "pick_place_no_recovery.yaml": ("success", "done"),
+    "pick_place_no_recovery.yaml": ("failure", "landed_unfinished"),  # no second try at a slot
     "preflight.yaml": ("success", "ready"),
     "sensor_place.yaml": ("success", "done"),
 }

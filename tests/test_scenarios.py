@@ -205,8 +205,8 @@ def test_coverage_reports_recovery_edges_first(tmp_path: Path) -> None:
     assert report[1].strip().startswith("NEVER")  # the cancel interrupt: no scenario sends it
     as_json = CliRunner().invoke(app, ["test", str(repo_scenarios), "--coverage", "-f", "json"])
     data = json.loads(as_json.output)
-    (cover,) = data["coverage"]
+    (cover,) = [c for c in data["coverage"] if c["mission"] == "preflight"]
     assert (cover["recovery_edges_covered"], cover["recovery_edges"]) == (1, 2)
     taken = {e["id"]: e["count"] for e in cover["edges_detail"]}
     assert taken["checks#2"] == 3 and taken["interrupt#0"] == 0
-    assert len(data["scenarios"]) == 3
+    assert len(data["scenarios"]) == len(list(repo_scenarios.glob("*.yaml")))

@@ -52,7 +52,7 @@ packages:
 shelf:
   slots:
     - {marker_id: 23, x: 3.0 m, z: 0.5 m, width: 20 cm}    # bottom board
-    - {marker_id: 21, x: 3.0 m, z: 1.0 m, width: 20 cm}    # middle board
-    - {marker_id: 22, x: 3.4 m, z: 1.5 m, width: 20 cm}    # top board, set back
+    - {marker_id: 21, x: 3.0 m, z: 1.1 m, width: 20 cm}    # middle board
+    - {marker_id: 22, x: 3.4 m, z: 1.6 m, width: 20 cm}    # top board, set back
 
 wind: {x: 0 m/s, z: 0 m/s, gust_std: 0 m/s}

@@ -37,8 +37,10 @@ def register(app: typer.Typer) -> None:
         from missionlang.coverage import Coverage
         from missionlang.diagnostics import render_text
         from missionlang.scenario import junit_xml, load_scenario, result_json, run_scenario
+        from missionlang.sim.world import is_world_file
 
-        files = yaml_files(existing_paths(paths))
+        # A folder of scenarios may keep the world files they use (worlds/): not scenarios.
+        files = [f for f in yaml_files(existing_paths(paths)) if not is_world_file(f)]
         results = []
         covers: dict[str, Coverage] = {}
         bad = 0

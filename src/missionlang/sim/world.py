@@ -499,9 +499,11 @@ def _check_on_table(r: _Reader, name: str, path: JsonPath, px: Dist, plen: Dist,
 # ---------------------------------------------------------------------------------- entry points
 def is_world_data(data: object) -> bool:
     """A world file is a YAML mapping with the top-level key ``world`` (its version); a mission
-    may name its world file with a ``world:`` key too, so a mapping that also has the mission's
-    version key ``missionlang`` is a mission."""
-    return isinstance(data, dict) and WORLD_KEY in data and MISSION_KEY not in data
+    may name its world file with a ``world:`` key too, and so may a scenario, so a mapping that
+    also has the mission's version key ``missionlang`` or the scenario's ``scenario`` is not a
+    world."""
+    return isinstance(data, dict) and WORLD_KEY in data and MISSION_KEY not in data \
+        and "scenario" not in data
 
 
 def is_world_file(path: str | Path) -> bool:
