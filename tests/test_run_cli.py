@@ -40,7 +40,7 @@ def test_run_to_success(runner: CliRunner, in_repo: Path, tmp_path: Path) -> Non
     assert SUMMARY_KEYS <= set(summary)
     assert summary["outcome"] == "success" and summary["final_state"] == "ready"
     assert summary["ticks"] == 151 and summary["sim_time_s"] == 3.0
-    assert all(set(t) == {"t", "from", "to", "trigger", "recovery"}
+    assert all(set(t) == {"t", "from", "to", "trigger", "recovery", "transition"}
                for t in summary["transitions"])
     assert [t["to"] for t in summary["transitions"]][-1] == "ready"
 

@@ -348,7 +348,8 @@ class _Recorder:
 
     def transition(self, tr: TransitionRecord) -> None:
         self.transitions.append({"t": tr.t, "from": tr.source, "to": tr.target,
-                                 "trigger": tr.trigger, "recovery": tr.recovery})
+                                 "trigger": tr.trigger, "recovery": tr.recovery,
+                                 "transition": tr.transition})
         self.write({"type": "transition", "t": tr.t, "from": tr.source, "to": tr.target,
                     "trigger": tr.trigger, "transition": tr.transition, "event": tr.event,
                     "outcome": tr.outcome, "recovery": tr.recovery,
