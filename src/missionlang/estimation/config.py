@@ -41,6 +41,8 @@ GRAVITY_M_S2 = 9.81
 
 def require_finite(name: str, value: float) -> float:
     """``value`` as a float, or ValueError naming ``name`` if it is not a finite real number."""
+    if type(value) is float and math.isfinite(value):  # the common case, checked first
+        return value
     if isinstance(value, bool):  # True would silently be 1.0
         raise ValueError(f"{name} must be a finite number, got the bool {value!r}")
     try:
@@ -54,6 +56,9 @@ def require_finite(name: str, value: float) -> float:
 
 def require_vector3(name: str, value: Any) -> npt.NDArray[np.float64]:
     """``value`` as a fresh float64 array of shape (3,), or ValueError naming ``name``."""
+    if type(value) is tuple and len(value) == 3 and all(
+            type(v) is float and math.isfinite(v) for v in value):
+        return np.array(value)  # the estimators' every-tick case: a tuple of three floats
     try:
         array = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):

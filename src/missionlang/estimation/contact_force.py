@@ -33,7 +33,6 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from missionlang.estimation.attitude_bias import rotation_zyx
 from missionlang.estimation.config import (
     GRAVITY_M_S2,
     ContactForceConfig,
@@ -121,13 +120,22 @@ class ContactForceEstimator:
         self._last_yaw_rad = yaw
         if len(self._commands) < self._config.delay_ticks:
             return self.estimate_world_m_s2
-        rotation = rotation_zyx(roll, pitch, yaw)
         thrust_accel = self._commands[0]
-        # eq. 15: R a_b - kt u R e3 - g, with g = -GRAVITY_M_S2 e3
-        sample = rotation @ (accel - thrust_accel * _E3) + GRAVITY_M_S2 * _E3
-        filtered = self._estimate + self._config.mixing_gain * (sample - self._estimate)
-        limit = self._config.max_bias_m_s2
-        self._estimate = np.clip(filtered, -limit, limit)
+        # eq. 15: R a_b - kt u R e3 - g, with g = -GRAVITY_M_S2 e3, R = Rz(yaw) Ry(pitch)
+        # Rx(roll), written out on scalars (it runs every tick; numpy on 3-vectors costs more
+        # in call overhead than the arithmetic).
+        sr, cr = math.sin(roll), math.cos(roll)
+        sp, cp = math.sin(pitch), math.cos(pitch)
+        sy, cy = math.sin(yaw), math.cos(yaw)
+        bx, by, bz = float(accel[0]), float(accel[1]), float(accel[2]) - thrust_accel
+        sample = (
+            cy * cp * bx + (cy * sp * sr - sy * cr) * by + (cy * sp * cr + sy * sr) * bz,
+            sy * cp * bx + (sy * sp * sr + cy * cr) * by + (sy * sp * cr - cy * sr) * bz,
+            -sp * bx + cp * sr * by + cp * cr * bz + GRAVITY_M_S2)
+        gain, limit = self._config.mixing_gain, self._config.max_bias_m_s2
+        old = self._estimate
+        self._estimate = np.array([min(max(float(old[i]) + gain * (sample[i] - float(old[i])),
+                                           -limit), limit) for i in range(3)])
         return self.estimate_world_m_s2
 
     def reset(self) -> None:
