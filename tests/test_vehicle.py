@@ -502,3 +502,31 @@ def test_noise_stream_is_numpys_default_rng_of_the_words() -> None:
     for words in ((0, 1, 0), (7, 1, 123456), (2**32 - 1, 1, 2**32 - 1), (5, 1, 2**32 + 3)):
         assert np.array_equal(_stream(*words).standard_normal(9),
                               np.random.default_rng(list(words)).standard_normal(9))
+
+
+def test_body_access_direct_calls_agree_with_pymunk_properties() -> None:
+    """The per-step reads and writes (one Chipmunk call each) give what pymunk's public
+    properties give, and the fallback to those properties behaves the same."""
+    from missionlang.sim import _body_access as ba
+
+    direct = ba._direct()
+    assert direct is not None and ba.FAST  # this pymunk exposes its cffi module
+    for table in (direct, ba._public()):
+        handle, get_v, get_a, get_w, get_t, set_t, apply_local = table
+        space = pymunk.Space()
+        space.gravity = (0.0, -9.81)
+        body = pymunk.Body(1.3, 0.02)
+        body.position, body.angle = (0.4, 1.2), 0.3
+        body.velocity, body.angular_velocity = (0.7, -0.2), 0.05
+        space.add(body, pymunk.Poly.create_box(body, (0.3, 0.1)))
+        h = handle(body)
+        v = get_v(h)
+        assert (v.x, v.y) == (body.velocity.x, body.velocity.y)
+        assert (get_a(h), get_w(h)) == (body.angle, body.angular_velocity)
+        set_t(h, 0.25)
+        assert get_t(h) == body.torque == 0.25
+        apply_local(h, (1.0, 2.0), (0.0, 0.0))
+        rotated = body.rotation_vector
+        expected = (rotated.x * 1.0 - rotated.y * 2.0, rotated.y * 1.0 + rotated.x * 2.0)
+        assert body.force.x == pytest.approx(expected[0], abs=1e-12)
+        assert body.force.y == pytest.approx(expected[1], abs=1e-12)

@@ -33,6 +33,7 @@ import numpy as np
 import pymunk
 
 from missionlang.control.mpc_model import QuadModelParams
+from missionlang.sim import _body_access as _ba
 
 __all__ = [
     "GRAVITY_M_S2",
@@ -335,11 +336,6 @@ class _StepConstants:
              bat.internal_resistance_ohm))
 
 
-# pymunk's Body routes every attribute assignment through a Python-level ``__setattr__`` (its
-# typing mix-in); calling the property's setter directly is the same C call without that layer.
-_set_torque: Callable[[pymunk.Body, float], None] = vars(pymunk.Body)["torque"].fset
-
-
 class Vehicle:
     """A planar quadrotor in a pymunk space, with its autopilot, battery and IMU.
 
@@ -367,6 +363,7 @@ class Vehicle:
         self.shape = pymunk.Poly.create_box(self.body, (width, height))
         self.shape.friction = cfg.friction
         space.add(self.body, self.shape)
+        self._handle = _ba.handle(self.body)  # for the per-step reads and writes
 
         self._step_index = 0
         tau = cfg.attitude_observer_time_s
@@ -507,8 +504,10 @@ class Vehicle:
         if k.config is not self.config:  # the config was replaced: take its numbers again
             k = self._constants = _StepConstants.of(self.config)
         dt = self.dt_s
-        body = self.body
-        velocity = self._velocity_before = body.velocity  # (forces do not change it)
+        h = self._handle  # the body's C handle: one Chipmunk call per read (_body_access)
+        v = _ba.get_velocity(h)  # (forces do not change it)
+        vx, vz = v.x, v.y
+        self._velocity_before = (vx, vz)
         external = self.external_force
         if self.sdk_mode:
             incoming = self._sdk_command
@@ -542,8 +541,8 @@ class Vehicle:
                 pitch_cmd = -tilt
             elif pitch_cmd > tilt:
                 pitch_cmd = tilt
-            pitch = -body.angle
-            pitch_rate = -body.angular_velocity
+            pitch = -_ba.get_angle(h)
+            pitch_rate = -_ba.get_angular_velocity(h)
             # The autopilot's disturbance observer (VehicleConfig.attitude_observer_time_s):
             # the pitch acceleration of the last step against the one its torque asked for
             # is the disturbance (the arm's weight, a contact), low-passed and cancelled.
@@ -561,11 +560,17 @@ class Vehicle:
             self._pitch_rate_before = pitch_rate
             # pymunk's angle is −pitch; the torque uses the vehicle's own moment, so an
             # attached payload (more inertia) slows the response as it would on the real one.
-            _set_torque(body, body.torque - k.moment_kg_m2 * pitch_acc)
+            _ba.set_torque(h, _ba.get_torque(h) - k.moment_kg_m2 * pitch_acc)
             if external is not None:
-                self._apply_with_external(external, velocity, -pitch, thrust_n)
+                # The external force turned into body axes (pymunk's angle -pitch: body x is
+                # (cos, sin), body up is (-sin, cos)), plus the thrust along body up, in one
+                # force on the body.
+                fx, fz = external(self._step_index, vx, vz)
+                c, s = math.cos(-pitch), math.sin(-pitch)
+                _ba.apply_force_at_local_point(h, (c * fx + s * fz, thrust_n + (c * fz - s * fx)),
+                                               (0.0, 0.0))
             elif thrust_n > 0.0:
-                body.apply_force_at_local_point((0.0, thrust_n), (0.0, 0.0))
+                _ba.apply_force_at_local_point(h, (0.0, thrust_n), (0.0, 0.0))
             roll_acc = kp_roll * (roll_cmd - self._roll_rad) - kd_roll * self._roll_rate_rad_s
             yaw_rate_cmd = cmd.yaw_rate_rad_s
             yaw_cmd = self._yaw_command_rad = self._yaw_command_rad + yaw_rate_cmd * dt
@@ -576,9 +581,12 @@ class Vehicle:
             roll_acc = yaw_acc = 0.0
             self._pitch_disturbance = 0.0  # motors off: the observer starts again
             self._pitch_acc_applied = 0.0
-            self._pitch_rate_before = -body.angular_velocity
+            angle = _ba.get_angle(h)
+            self._pitch_rate_before = -_ba.get_angular_velocity(h)
             if external is not None:
-                self._apply_with_external(external, velocity, body.angle, 0.0)
+                fx, fz = external(self._step_index, vx, vz)
+                c, s = math.cos(angle), math.sin(angle)
+                _ba.apply_force_at_local_point(h, (c * fx + s * fz, c * fz - s * fx), (0.0, 0.0))
         # Semi-implicit Euler, as pymunk integrates the pitch.
         roll_rate = self._roll_rate_rad_s = self._roll_rate_rad_s + roll_acc * dt
         self._roll_rad += roll_rate * dt
@@ -594,16 +602,6 @@ class Vehicle:
         charge = self._charge_fraction = charge if charge > 0.0 else 0.0
         # as _loaded_voltage_v(): open-circuit voltage at the charge, less the sag
         self._voltage_v = cells * (empty_v + span_v * charge) - current * resistance
-
-    def _apply_with_external(self, external: ExternalForce, velocity: tuple[float, float],
-                             angle: float, thrust_n: float) -> None:
-        """:attr:`external_force` for this step and the thrust, in one force on the body:
-        the external force turned into body axes (pymunk's angle ``angle``: body x is
-        (cos, sin), body up is (−sin, cos)), plus the thrust along body up."""
-        fx, fz = external(self._step_index, velocity[0], velocity[1])
-        c, s = math.cos(angle), math.sin(angle)
-        self.body.apply_force_at_local_point((c * fx + s * fz, thrust_n + (c * fz - s * fx)),
-                                             (0.0, 0.0))
 
     def after_physics_step(self) -> None:
         """Advance the clock; the step's velocity change (for the IMU) is taken when read."""
