@@ -58,7 +58,7 @@ def _public() -> tuple[Callable[..., Any], ...]:
 
 def _direct() -> tuple[Callable[..., Any], ...] | None:
     try:
-        from pymunk._chipmunk import lib
+        from pymunk._chipmunk import lib  # type: ignore[import-not-found]  # (cffi, no stubs)
     except ImportError:
         return None
     names = ("cpBodyGetVelocity", "cpBodyGetAngle", "cpBodyGetAngularVelocity",
