@@ -46,6 +46,11 @@ states:
         to: going_home
   pre_place:
     description: Servo to the stand-off in front of the region, facing it.
+    enter:
+      # Thaw the thrust gain that place froze: a retry flies here from place or checking, and
+      # with kt frozen the battery's sag would pull the vehicle down (the original's
+      # PreSensorPlaceAction resets the mixing gain too).
+      - estimator: {thrust_gain: default}
     behavior: visual_servo
     with: {frame: surface, x: $stand_off, z: 0.1 m}
     transitions:

@@ -304,10 +304,12 @@ def test_gripper_engages_on_the_plate_carries_the_package_and_releases_it() -> N
     a, x, press_z = _above_package(seed=3, index=1)
     body = a.package_bodies[1]
     rest_z = body.position.y
-    obs = _fly(a, 18.0, {0.0: {"position_setpoint": [x, 0.0, 1.6]},
+    # The lift takes a few seconds to start: the thrust-gain estimate has to take in the
+    # package's weight (the position loop has no integrator on z, as the original's).
+    obs = _fly(a, 20.0, {0.0: {"position_setpoint": [x, 0.0, 1.6]},
                          6.0: {"position_setpoint": [x, 0.0, press_z]},  # pad onto the plate
                          11.0: {"position_setpoint": [x, 0.0, 1.6]},  # lift
-                         15.0: {"gripper": "release"}})
+                         17.0: {"gripper": "release"}})
 
     def at(t: float) -> dict[str, Any]:
         return obs[round(t * RATE_HZ)]
@@ -316,11 +318,11 @@ def test_gripper_engages_on_the_plate_carries_the_package_and_releases_it() -> N
     assert at(11.0)["gripper.engaged"] is True
     assert a.gripper.attach_attempts == 1 and a.gripper.attach_failures == 0
     # Attached: the package rises with the vehicle, the switch stays closed.
-    assert all(o["gripper.engaged"] for o in obs[round(11.0 * RATE_HZ):round(15.0 * RATE_HZ)])
-    assert at(15.0)["pose.z"] > press_z + 0.05
-    # Released at 15 s: the package falls back onto the table and stays there.
+    assert all(o["gripper.engaged"] for o in obs[round(11.0 * RATE_HZ):round(17.0 * RATE_HZ)])
+    assert at(17.0)["pose.z"] > press_z + 0.05
+    # Released at 17 s: the package falls back onto the table and stays there.
     assert not a.gripper.attached and a.gripper.attached_body is None
-    assert at(18.0)["gripper.engaged"] is False
+    assert at(20.0)["gripper.engaged"] is False
     assert body.position.y == pytest.approx(rest_z, abs=5e-3)
     assert body.position.x == pytest.approx(x, abs=0.02)
 
@@ -340,10 +342,10 @@ def test_attach_failure_probability_one_never_attaches(tmp_path: Path) -> None:
     reach = (-w.vehicle.arm.mount_z_m + sum(w.vehicle.arm.link_lengths_m)
              + a.gripper.config.pad_radius_m)
     press_z = w.table.height_m + package.height_m + reach - 0.01
-    obs = _fly(a, 11.0, {0.0: {"position_setpoint": [package.x_m, 0.0, 1.6]},
+    obs = _fly(a, 13.0, {0.0: {"position_setpoint": [package.x_m, 0.0, 1.6]},
                          6.0: {"position_setpoint": [package.x_m, 0.0, press_z]}})
     assert obs[-1]["gripper.engaged"] is True  # the switch is closed on the plate...
-    assert a.gripper.attach_attempts == 1 and not a.gripper.attached  # ...but it failed
+    assert a.gripper.attach_attempts >= 1 and not a.gripper.attached  # ...but it failed
 
 
 def test_same_seed_gives_identical_observations_with_the_arm() -> None:

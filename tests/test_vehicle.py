@@ -530,3 +530,35 @@ def test_body_access_direct_calls_agree_with_pymunk_properties() -> None:
         expected = (rotated.x * 1.0 - rotated.y * 2.0, rotated.y * 1.0 + rotated.x * 2.0)
         assert body.force.x == pytest.approx(expected[0], abs=1e-12)
         assert body.force.y == pytest.approx(expected[1], abs=1e-12)
+
+
+def test_imu_noise_is_a_function_of_seed_and_step_across_blocks() -> None:
+    """Step k's nine normals are row k mod B of block k // B's stream, whichever steps were
+    read before (here across block boundaries, read every step or once)."""
+    import numpy as np
+
+    from missionlang.sim.vehicle import IMU_NOISE_BLOCK_STEPS, _stream
+    cfg = VehicleConfig(battery=STIFF_BATTERY, imu=ImuConfig(attitude_bias_rad=(0.0, 0.0)))
+    often, rarely = Vehicle(cfg, seed=11), Vehicle(cfg, seed=11)
+    n = IMU_NOISE_BLOCK_STEPS
+    for k in range(n - 3, 2 * n + 4):
+        often.step_to(k * often.dt_s)
+        often.imu()
+    for k in (n - 1, n, 2 * n + 3):  # jumps over whole blocks
+        rarely.step_to(k * rarely.dt_s)
+        rarely.imu()
+    assert rarely.imu() == often.imu()
+    often.step_to((3 * n + 17) * often.dt_s)
+    rarely.step_to((3 * n + 17) * rarely.dt_s)
+    sample = rarely.imu()
+    assert sample == often.imu()
+    row = _stream(11, 3, 3).standard_normal((n, 9))[17]
+    sa = cfg.imu.accel_noise_std_m_s2
+    v = rarely
+    ax, _, az = v.acceleration_m_s2
+    pitch = v.attitude_rad[1]
+    true_fx = math.cos(pitch) * ax - math.sin(pitch) * (az + 9.81)
+    assert sample.specific_force_m_s2[0] == pytest.approx(true_fx + sa * row[0], abs=1e-12)
+    assert sample.pitch_rad == pytest.approx(pitch + cfg.imu.attitude_noise_std_rad * row[4],
+                                             abs=1e-15)
+    assert np.isfinite(row).all()

@@ -37,6 +37,7 @@ from missionlang.sim import _body_access as _ba
 
 __all__ = [
     "GRAVITY_M_S2",
+    "IMU_NOISE_BLOCK_STEPS",
     "SIGNAL_NAMES",
     "BatteryConfig",
     "ExternalForce",
@@ -57,6 +58,13 @@ SIGNAL_NAMES: tuple[str, ...] = (
 )
 
 _DEG = math.pi / 180.0
+
+#: The IMU's noise comes in blocks of this many physics steps: the nine standard normals of
+#: step k are row k mod B of ``default_rng([seed, 3, k // B]).standard_normal((B, 9))``. A
+#: generator seeded for each sample (``[seed, 1, k]``, as before) cost 9 µs a sample, most of
+#: it seeding; a block of 1 s at 1 kHz costs 60-95 µs once, about 2 µs a sample read at 50 Hz.
+IMU_NOISE_BLOCK_STEPS = 1000
+_IMU_NOISE_WORD = 3
 
 
 def _stream(*words: int) -> np.random.Generator:
@@ -412,6 +420,8 @@ class Vehicle:
             self.attitude_bias_rad = (float(magnitudes[0] * signs[0]),
                                       float(magnitudes[1] * signs[1]))
         self._imu_cache: ImuSample | None = None
+        self._noise_block = -1  # the block of IMU noise in self._noise
+        self._noise = np.zeros((0, 9))
         #: An optional force on the body's centre of mass for each physics step, such as air
         #: drag: called by :meth:`before_physics_step` as ``external_force(step_index, vx,
         #: vz)`` with the body velocity at the start of the step (which it reads anyway) and
@@ -690,8 +700,9 @@ class Vehicle:
         return ax, 0.0, az
 
     def imu(self) -> ImuSample:
-        """The IMU now. Noise is drawn from (seed, step index), so reading twice in one step
-        gives the same sample and the run does not depend on how often it is read."""
+        """The IMU now. Noise is a function of (seed, step index) alone (see
+        :data:`IMU_NOISE_BLOCK_STEPS`), so reading twice in one step gives the same sample and
+        the run does not depend on how often it is read."""
         if self._imu_cache is not None:
             return self._imu_cache
         cfg = self.config.imu
@@ -701,9 +712,14 @@ class Vehicle:
         # Body x = (cos θ, −sin θ), body z = (sin θ, cos θ) in world (x, z): R_y(θ)ᵀ.
         fz_world = az + GRAVITY_M_S2
         true_f = (cp * ax - sp * fz_world, 0.0, sp * ax + cp * fz_world)
-        # (as Python floats at once: indexing a numpy array nine times costs more than this)
-        n0, n1, n2, n3, n4, n5, n6, n7, n8 = _stream(
-            self.seed, 1, self._step_index).standard_normal(9).tolist()
+        # Nine standard normals for this step: row k mod B of the block k // B (as Python
+        # floats at once: indexing a numpy array nine times costs more than this).
+        block, row = divmod(self._step_index, IMU_NOISE_BLOCK_STEPS)
+        if block != self._noise_block:
+            self._noise = _stream(self.seed, _IMU_NOISE_WORD, block).standard_normal(
+                (IMU_NOISE_BLOCK_STEPS, 9))
+            self._noise_block = block
+        n0, n1, n2, n3, n4, n5, n6, n7, n8 = self._noise[row].tolist()
         sa, satt, sg = cfg.accel_noise_std_m_s2, cfg.attitude_noise_std_rad, \
             cfg.gyro_noise_std_rad_s
         f = (true_f[0] + sa * n0, true_f[1] + sa * n1, true_f[2] + sa * n2)
