@@ -156,3 +156,29 @@ def test_config_rejects_bad_values(kwargs: dict[str, object]) -> None:
 def test_initial_pose_outside_limits_is_rejected() -> None:
     with pytest.raises(ValueError):
         _scene((0.0, 3.2))
+
+
+def test_speed_clip_matches_numpy_on_every_input_kind() -> None:
+    """set_joint_velocity's float fast path against the array formulation it replaced
+    (np.array → reshape(-1) → shape and finiteness → np.clip), powered or not."""
+    config = ArmBodyConfig(max_joint_speed_rad_s=(0.7, 0.4))
+    _, _, arm = _scene(config=config)
+    vmax = np.array(config.max_joint_speed_rad_s)
+    rng = np.random.default_rng(11)
+    values = [0.0, -0.0, 0.7, -0.7, 0.4, -0.4, 0.7 + 1e-16, 1e30, -1e-300]
+    for k in range(3000):
+        arm.set_power(k % 3 != 0)  # the command is stored and sent with the power off too
+        pair = [float(rng.choice(values)) if rng.random() < 0.3 else float(rng.normal(0.0, 0.6))
+                for _ in range(2)]
+        value: object = [np.array(pair), tuple(pair), pair, np.array([pair]),
+                         np.array(pair, dtype=np.float32), [int(round(pair[0])), pair[1]]][k % 6]
+        want = np.clip(np.array(value, dtype=np.float64).reshape(-1), -vmax, vmax)
+        arm.set_joint_velocity(value)  # type: ignore[arg-type]
+        got = arm.joint_velocity_command_rad_s
+        assert got.tolist() == want.tolist()
+        assert [math.copysign(1.0, v) for v in got] == [math.copysign(1.0, v) for v in want]
+        assert (arm.motors[0].rate, arm.motors[1].rate) == (-want[0], -want[1])
+    for bad in ([math.nan, 0.0], (0.0, math.inf), np.array([0.1, -math.inf]), [0.1, 0.2, 0.3],
+                np.zeros(3), 0.5):
+        with pytest.raises(ValueError, match="joint_velocity_rad_s must be two finite numbers"):
+            arm.set_joint_velocity(bad)  # type: ignore[arg-type]

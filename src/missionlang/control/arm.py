@@ -44,6 +44,9 @@ Vec = npt.NDArray[np.float64]
 # it: round-off in x^2 + y^2 must not turn a point on the boundary into "unreachable".
 _REACH_RTOL = 1e-12
 
+_isfinite = math.isfinite  # looked up once: the controller's every call uses them
+_sqrt = math.sqrt
+
 
 def _vector2(name: str, value: Any) -> Vec:
     try:
@@ -57,9 +60,39 @@ def _vector2(name: str, value: Any) -> Vec:
     return array
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _pair(name: str, value: Any) -> tuple[float, float]:
+    """:func:`_vector2` as two Python floats: the same checks and messages, without building an
+    array for the common inputs (a float64 array of shape (2,), a tuple or list of two floats).
+
+    The arm's math runs on Python floats: on 2-vectors numpy's per-call overhead is most of the
+    time.
+    """
+    kind = type(value)
+    if kind is np.ndarray and value.dtype is _FLOAT64 and value.shape == (2,):
+        x, y = value.tolist()
+    elif (kind is tuple or kind is list) and len(value) == 2 \
+            and type(value[0]) is float and type(value[1]) is float:
+        x, y = value
+    else:
+        x, y = _vector2(name, value).tolist()
+        return x, y
+    if _isfinite(x) and _isfinite(y):
+        return x, y
+    raise ValueError(f"{name} must be finite, got {[x, y]}")
+
+
 def _positive(name: str, value: float) -> None:
     if isinstance(value, bool) or not math.isfinite(value) or value <= 0.0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+
+
+def _clip(x: float, low: float, high: float) -> float:
+    """``np.clip`` on floats: min(max(x, low), high), a tie going to the bound, NaN x kept."""
+    x = low if low >= x else x
+    return high if high <= x else x
 
 
 def _wrap_rad(angle: float) -> float:
@@ -130,18 +163,18 @@ class PlanarArm:
 
     def forward(self, joint_angles_rad: Any) -> Vec:
         """End-effector position (m) for joint angles (rad)."""
-        q1, q2 = _vector2("joint_angles_rad", joint_angles_rad)
+        q1, q2 = _pair("joint_angles_rad", joint_angles_rad)
         return np.array([self.l1_m * math.cos(q1) + self.l2_m * math.cos(q1 + q2),
                          self.l1_m * math.sin(q1) + self.l2_m * math.sin(q1 + q2)])
 
     def elbow(self, joint_angles_rad: Any) -> Vec:
         """Elbow-joint position (m)."""
-        q1 = _vector2("joint_angles_rad", joint_angles_rad)[0]
+        q1 = _pair("joint_angles_rad", joint_angles_rad)[0]
         return np.array([self.l1_m * math.cos(q1), self.l1_m * math.sin(q1)])
 
     def jacobian(self, joint_angles_rad: Any) -> npt.NDArray[np.float64]:
         """d(position)/d(joint angles), 2 x 2 (m/rad). Singular at q2 = 0 and q2 = pi."""
-        q1, q2 = _vector2("joint_angles_rad", joint_angles_rad)
+        q1, q2 = _pair("joint_angles_rad", joint_angles_rad)
         s1, c1 = math.sin(q1), math.cos(q1)
         s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
         return np.array([[-self.l1_m * s1 - self.l2_m * s12, -self.l2_m * s12],
@@ -149,17 +182,24 @@ class PlanarArm:
 
     def manipulability(self, joint_angles_rad: Any) -> float:
         """|det J| = l1 l2 |sin q2| (m^2): zero when stretched or folded."""
-        q2 = _vector2("joint_angles_rad", joint_angles_rad)[1]
+        q2 = _pair("joint_angles_rad", joint_angles_rad)[1]
         return self.l1_m * self.l2_m * abs(math.sin(q2))
 
     def is_reachable(self, position_m: Any) -> bool:
-        distance = float(np.linalg.norm(_vector2("position_m", position_m)))
-        slack = _REACH_RTOL * self.max_reach_m
-        return self.min_reach_m - slack <= distance <= self.max_reach_m + slack
+        x, y = _pair("position_m", position_m)
+        return self._reachable(_sqrt(x * x + y * y))
+
+    def _reachable(self, distance: float) -> bool:
+        """Whether a point ``distance`` m from the shoulder is inside the annulus (with the
+        round-off slack of ``_REACH_RTOL``)."""
+        l1, l2 = self.l1_m, self.l2_m
+        slack = _REACH_RTOL * (l1 + l2)
+        return abs(l1 - l2) - slack <= distance <= l1 + l2 + slack
 
     def within_limits(self, joint_angles_rad: Any) -> bool:
-        q = _vector2("joint_angles_rad", joint_angles_rad)
-        return bool(np.all(q >= self.joint_min_rad) and np.all(q <= self.joint_max_rad))
+        q1, q2 = _pair("joint_angles_rad", joint_angles_rad)
+        (low1, low2), (high1, high2) = self.joint_min_rad.tolist(), self.joint_max_rad.tolist()
+        return low1 <= q1 <= high1 and low2 <= q2 <= high2
 
     def inverse(self, position_m: Any, elbow_up: bool = True) -> Vec:
         """Joint angles (rad, each in (-pi, pi]) that put the end effector at ``position_m``.
@@ -168,30 +208,38 @@ class PlanarArm:
         outside the reachable annulus. Joint limits are not applied here: check the answer with
         :meth:`within_limits`.
         """
-        p = _vector2("position_m", position_m)
-        distance = float(np.linalg.norm(p))
-        if not self.is_reachable(p):
-            raise UnreachableTargetError(p, distance, self.min_reach_m, self.max_reach_m)
+        x, y = _pair("position_m", position_m)
+        distance = _sqrt(x * x + y * y)
+        if not self._reachable(distance):
+            raise UnreachableTargetError(np.array([x, y]), distance, self.min_reach_m,
+                                         self.max_reach_m)
         l1, l2 = self.l1_m, self.l2_m
         cos_q2 = (distance ** 2 - l1 ** 2 - l2 ** 2) / (2.0 * l1 * l2)
         q2 = math.acos(max(-1.0, min(1.0, cos_q2)))  # law of cosines; clip the round-off
         if elbow_up:
             q2 = -q2
-        q1 = math.atan2(p[1], p[0]) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
+        q1 = math.atan2(y, x) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
         return np.array([_wrap_rad(q1), _wrap_rad(q2)])
 
     def closest_reachable(self, position_m: Any, margin_m: float = 0.0) -> Vec:
         """The point of the annulus [min_reach + margin, max_reach - margin] nearest to
         ``position_m`` (itself if inside). At the shoulder itself the direction is +x."""
-        p = _vector2("position_m", position_m)
-        distance = float(np.linalg.norm(p))
-        low = min(self.min_reach_m + margin_m, self.max_reach_m)
-        high = max(self.max_reach_m - margin_m, low)
+        x, y = _pair("position_m", position_m)
+        return np.array(self._closest(x, y, _sqrt(x * x + y * y), margin_m))
+
+    def _closest(self, x: float, y: float, distance: float, margin_m: float
+                 ) -> tuple[float, float]:
+        """:meth:`closest_reachable` on floats, given ``distance`` = |(x, y)|."""
+        l1, l2 = self.l1_m, self.l2_m
+        max_reach = l1 + l2
+        low = min(abs(l1 - l2) + margin_m, max_reach)
+        high = max(max_reach - margin_m, low)
         clipped = min(max(distance, low), high)
         if clipped == distance:
-            return p
-        direction = p / distance if distance > 0.0 else np.array([1.0, 0.0])
-        return direction * clipped
+            return x, y
+        if distance > 0.0:
+            return x / distance * clipped, y / distance * clipped
+        return clipped, 0.0 * clipped  # the direction (1, 0)
 
 
 @dataclass(frozen=True)
@@ -265,64 +313,108 @@ class CartesianArmController:
         self._last_t_s = None
 
     def update(self, t_s: float, joint_angles_rad: Any, target_m: Any) -> ArmCommand:
+        # The 2-DoF math is written out on Python floats (numpy's overhead per call is most of
+        # the time on 2-vectors); tests/test_arm.py checks it against the matrix formulation of
+        # the class docstring, which the comments below quote.
         if isinstance(t_s, bool) or not math.isfinite(t_s):
             raise ValueError(f"t_s must be finite, got {t_s!r}")
         if self._last_t_s is not None and t_s < self._last_t_s:
             raise ValueError(f"time went backwards: t_s={t_s!r} after {self._last_t_s!r}")
-        q = _vector2("joint_angles_rad", joint_angles_rad)
-        target = _vector2("target_m", target_m)
+        q1, q2 = _pair("joint_angles_rad", joint_angles_rad)
+        tx, ty = _pair("target_m", target_m)
         self._last_t_s = float(t_s)
         cfg, arm = self.config, self.arm
+        l1, l2 = arm.l1_m, arm.l2_m
 
-        position = arm.forward(q)
-        reachable = arm.is_reachable(target)
-        aim = arm.closest_reachable(target, cfg.workspace_margin_m)
-        error = aim - position
-        velocity = cfg.gain_per_s * error
-        speed = float(np.linalg.norm(velocity))
+        # p = forward(q), and J = jacobian(q) from the same sines and cosines
+        s1, c1 = math.sin(q1), math.cos(q1)
+        s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+        px = l1 * c1 + l2 * c12
+        py = l1 * s1 + l2 * s12
+        j11, j12 = -l1 * s1 - l2 * s12, -l2 * s12
+        j21, j22 = px, l2 * c12  # J[1, 0] = l1 c1 + l2 c12 is px
+
+        distance = _sqrt(tx * tx + ty * ty)
+        reachable = arm._reachable(distance)
+        aim_x, aim_y = arm._closest(tx, ty, distance, cfg.workspace_margin_m)
+        ex, ey = aim_x - px, aim_y - py  # error = aim - p
+        vx, vy = cfg.gain_per_s * ex, cfg.gain_per_s * ey  # v = K error, saturated
+        speed = _sqrt(vx * vx + vy * vy)
         if speed > cfg.max_speed_m_s:
-            velocity *= cfg.max_speed_m_s / speed
+            scale = cfg.max_speed_m_s / speed
+            vx *= scale
+            vy *= scale
 
-        jac = arm.jacobian(q)
-        sin_q2 = math.sin(q[1])
+        sin_q2 = math.sin(q2)
         closeness = max(0.0, 1.0 - abs(sin_q2) / cfg.singular_sin)  # 0 away, 1 at singular
         damping_sq = (cfg.damping_m ** 2) * (1.0 - (1.0 - closeness) ** 2)
-        qdot = jac.T @ np.linalg.solve(jac @ jac.T + damping_sq * np.eye(2), velocity)
+        # qdot = J^T solve(A, v), A = J J^T + damping^2 I (symmetric): Gaussian elimination
+        # with partial pivoting in the order of LAPACK's gesv (numpy's BLAS fuses some
+        # multiply-adds, so the last bit may differ), LinAlgError on an exact zero pivot
+        a11 = j11 * j11 + j12 * j12 + damping_sq
+        a12 = j11 * j21 + j12 * j22
+        a22 = j21 * j21 + j22 * j22 + damping_sq
+        if abs(a12) > abs(a11):  # the pivot row [pivot, upper | rhs], then [sub, lower | rhs]
+            pivot, upper, rhs_pivot, sub, lower, rhs_other = a12, a22, vy, a11, a12, vx
+        else:
+            pivot, upper, rhs_pivot, sub, lower, rhs_other = a11, a12, vx, a12, a22, vy
+        if pivot == 0.0:
+            raise np.linalg.LinAlgError("Singular matrix")
+        factor = sub * (1.0 / pivot)
+        last = lower - factor * upper
+        if last == 0.0:
+            raise np.linalg.LinAlgError("Singular matrix")
+        y2 = (rhs_other - factor * rhs_pivot) / last
+        y1 = (rhs_pivot - upper * y2) / pivot
+        qdot1 = j11 * y1 + j21 * y2
+        qdot2 = j12 * y1 + j22 * y2
         if closeness > 0.0:
-            qdot[1] += self._escape(q, position, error, closeness)
+            qdot2 += self._escape(q2, sin_q2, px, py, ex, ey, closeness)
 
         limited = False
-        ratio = float(np.max(np.abs(qdot) / arm.max_joint_speed_rad_s))
+        vmax1, vmax2 = arm.max_joint_speed_rad_s.tolist()
+        ratio1, ratio2 = abs(qdot1) / vmax1, abs(qdot2) / vmax2
+        ratio = ratio1 if ratio1 > ratio2 or ratio1 != ratio1 else ratio2  # np.max's NaN
         if ratio > 1.0:  # uniform scaling keeps the Cartesian direction
-            qdot /= ratio
+            qdot1 /= ratio
+            qdot2 /= ratio
             limited = True
-        vmax = arm.max_joint_speed_rad_s
-        upper = np.clip(cfg.limit_gain_per_s * (arm.joint_max_rad - q), -vmax, vmax)
-        lower = np.clip(cfg.limit_gain_per_s * (arm.joint_min_rad - q), -vmax, vmax)
-        bounded = np.clip(qdot, lower, upper)
-        limited = limited or bool(np.any(bounded != qdot))
+        high1, high2 = arm.joint_max_rad.tolist()
+        low1, low2 = arm.joint_min_rad.tolist()
+        gain = cfg.limit_gain_per_s
+        # np.clip(x, lo, hi) = min(max(x, lo), hi), ties to the bound, NaN x kept
+        bound_hi1 = _clip(gain * (high1 - q1), -vmax1, vmax1)
+        bound_hi2 = _clip(gain * (high2 - q2), -vmax2, vmax2)
+        bound_lo1 = _clip(gain * (low1 - q1), -vmax1, vmax1)
+        bound_lo2 = _clip(gain * (low2 - q2), -vmax2, vmax2)
+        bounded1 = _clip(qdot1, bound_lo1, bound_hi1)
+        bounded2 = _clip(qdot2, bound_lo2, bound_hi2)
+        limited = limited or bounded1 != qdot1 or bounded2 != qdot2
 
-        error_m = float(np.linalg.norm(target - position))
-        return ArmCommand(joint_velocity_rad_s=bounded, position_m=position, target_m=aim,
+        dx, dy = tx - px, ty - py
+        error_m = _sqrt(dx * dx + dy * dy)
+        return ArmCommand(joint_velocity_rad_s=np.array([bounded1, bounded2]),
+                          position_m=np.array([px, py]), target_m=np.array([aim_x, aim_y]),
                           error_m=error_m, converged=error_m <= cfg.tolerance_m,
                           target_reachable=reachable, limited=limited)
 
-    def _escape(self, q: Vec, position: Vec, error: Vec, closeness: float) -> float:
-        """Elbow speed that unblocks the radial direction at a singularity, or 0.
+    def _escape(self, q2: float, sin_q2: float, px: float, py: float, ex: float, ey: float,
+                closeness: float) -> float:
+        """Elbow speed that unblocks the radial direction at a singularity, or 0 (for the elbow
+        angle ``q2``, its sine, the position and the error).
 
         Stretched (cos q2 > 0), a target nearer the shoulder needs |q2| to grow; folded
         (cos q2 < 0), a farther target needs |q2| to shrink. The other two cases are already
         at the edge of the workspace and need nothing.
         """
-        distance = float(np.linalg.norm(position))
+        distance = _sqrt(px * px + py * py)
         if distance == 0.0:
             return 0.0
-        radial_error = float(error @ position) / distance
-        cos_q2 = math.cos(q[1])
+        radial_error = (ex * px + ey * py) / distance
+        cos_q2 = math.cos(q2)
         blocked = (cos_q2 > 0.0 and radial_error < 0.0) or (cos_q2 < 0.0 and radial_error > 0.0)
         if not blocked:
             return 0.0
-        sin_q2 = math.sin(q[1])
         if abs(sin_q2) > 1e-9:
             side = math.copysign(1.0, sin_q2)
         else:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -30,6 +31,14 @@ import pymunk
 __all__ = ["ArmBody", "ArmBodyConfig"]
 
 Vec = npt.NDArray[np.float64]
+
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _clip(x: float, low: float, high: float) -> float:
+    """``np.clip`` on floats: min(max(x, low), high), a tie going to the bound, NaN x kept."""
+    x = low if low >= x else x
+    return high if high <= x else x
 
 
 def _check_pair(name: str, value: tuple[float, float], *, positive: bool = False) -> None:
@@ -175,15 +184,30 @@ class ArmBody:
         """Command the joint speeds (rad/s), each clipped to ``max_joint_speed_rad_s``. The
         motors reach them within their torque; the rotary limits stop the joints at the
         range's ends whatever the command."""
-        qdot = np.array(joint_velocity_rad_s, dtype=np.float64).reshape(-1)
-        if qdot.shape != (2,) or not np.all(np.isfinite(qdot)):
+        # Called every tick by the arm loop: the common inputs (a float64 array of shape (2,),
+        # a tuple or list of two floats) skip numpy; the clip is np.clip's, on floats.
+        value: Any = joint_velocity_rad_s
+        kind = type(value)
+        if kind is np.ndarray and value.dtype is _FLOAT64 and value.shape == (2,):
+            qdot1, qdot2 = value.tolist()
+        elif (kind is tuple or kind is list) and len(value) == 2 \
+                and type(value[0]) is float and type(value[1]) is float:
+            qdot1, qdot2 = value
+        else:
+            array = np.array(value, dtype=np.float64).reshape(-1)
+            if array.shape != (2,):
+                raise ValueError(f"joint_velocity_rad_s must be two finite numbers, got "
+                                 f"{joint_velocity_rad_s!r}")
+            qdot1, qdot2 = array.tolist()
+        if not (math.isfinite(qdot1) and math.isfinite(qdot2)):
             raise ValueError(f"joint_velocity_rad_s must be two finite numbers, got "
                              f"{joint_velocity_rad_s!r}")
-        vmax = np.array(self.config.max_joint_speed_rad_s, dtype=np.float64)
-        qdot = np.clip(qdot, -vmax, vmax)
-        self._command_rad_s = qdot
-        self.motors[0].rate = -float(qdot[0])
-        self.motors[1].rate = -float(qdot[1])
+        vmax1, vmax2 = (float(v) for v in self.config.max_joint_speed_rad_s)
+        qdot1 = _clip(qdot1, -vmax1, vmax1)
+        qdot2 = _clip(qdot2, -vmax2, vmax2)
+        self._command_rad_s = np.array([qdot1, qdot2])
+        self.motors[0].rate = -qdot1
+        self.motors[1].rate = -qdot2
 
     @property
     def joint_velocity_command_rad_s(self) -> Vec:
