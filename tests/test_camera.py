@@ -16,6 +16,7 @@ from missionlang.sim.camera import (
     AnalyticCamera,
     AnalyticNoise,
     Marker,
+    MarkerDetection,
     PinholeIntrinsics,
     Rectangle,
     RenderedCamera,
@@ -344,6 +345,8 @@ def _random_scene(rng: np.random.Generator) -> tuple[list[Marker], list[Rectangl
 
 
 def test_batched_analytic_camera_matches_the_per_marker_reference_bit_for_bit() -> None:
+    """Decisions, poses and corners exactly the reference's (the fast camera keeps numpy's
+    products, and their roundings, wherever the reference has them)."""
     rng = np.random.default_rng(2024)
     compared = seen = 0
     for trial in range(150):
@@ -365,6 +368,302 @@ def test_batched_analytic_camera_matches_the_per_marker_reference_bit_for_bit() 
     assert 0.2 * compared < seen < 0.9 * compared  # both seen and hidden markers occurred
 
 
+def _random_rotation(rng: np.random.Generator) -> np.ndarray:
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    if np.linalg.det(q) < 0.0:
+        q[:, 0] = -q[:, 0]
+    return q
+
+
+def _pose(rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
+    pose = np.eye(4)
+    pose[:3, :3] = rotation
+    pose[:3, 3] = position
+    return pose
+
+
+def _hard_scene(rng: np.random.Generator) -> tuple[list[Marker], list[Rectangle], np.ndarray]:
+    """Everything the fast paths shortcut: markers in any orientation all around the view
+    (on the image border, near and behind the camera, through its plane), markers stacked
+    along the lines of sight of others, large boards across the camera plane or behind it."""
+    camera_pose = look_at(rng.uniform(-1.0, 1.0, 3), rng.uniform(-1.0, 1.0, 3) + [0.0, 3.0, 0.0])
+    rotation, eye = camera_pose[:3, :3], camera_pose[:3, 3]
+    fx, cx, cy = INTR.fx_px, INTR.cx_px, INTR.cy_px
+
+    def ahead(u: float, v: float, depth: float) -> np.ndarray:  # a pixel's ray, in W
+        return eye + rotation @ (depth * np.array([(u - cx) / fx, (v - cy) / fx, 1.0]))
+
+    markers: list[Marker] = []
+    for i in range(int(rng.integers(4, 12))):
+        kind = rng.random()
+        if kind < 0.35:  # anywhere in (or just outside) the image
+            where = ahead(rng.uniform(-60, 700), rng.uniform(-60, 540), rng.uniform(0.2, 3.0))
+        elif kind < 0.6:  # on the border
+            u, v = [(rng.uniform(-3, 3), rng.uniform(0, 480)), (rng.uniform(637, 643),
+                                                                rng.uniform(0, 480)),
+                    (rng.uniform(0, 640), rng.uniform(-3, 3)),
+                    (rng.uniform(0, 640), rng.uniform(477, 483))][int(rng.integers(4))]
+            where = ahead(u, v, rng.uniform(0.3, 3.0))
+        elif kind < 0.65:  # small, its centre within a few pixels of the border
+            u, v = [(rng.uniform(-6, 6), rng.uniform(0, 480)), (rng.uniform(633, 646),
+                                                                rng.uniform(0, 480)),
+                    (rng.uniform(0, 640), rng.uniform(-6, 6)),
+                    (rng.uniform(0, 640), rng.uniform(473, 486))][int(rng.integers(4))]
+            depth = rng.uniform(0.5, 3.0)
+            where = ahead(u, v, depth)
+            rot = look_at(where, eye)[:3, :3]
+            markers.append(Marker(i, float(depth * rng.uniform(5.0, 12.0) / fx),
+                                  _pose(rot, where)))
+            continue
+        elif kind < 0.75 and markers:  # in front of, or behind, another marker
+            other = markers[int(rng.integers(len(markers)))].pose[:3, 3]
+            where = eye + (other - eye) * rng.uniform(0.3, 1.3)
+        elif kind < 0.9:  # close to the camera, through its plane, behind it
+            where = eye + rotation @ rng.uniform([-0.3, -0.3, -0.4], [0.3, 0.3, 0.3])
+        else:
+            where = eye + rng.normal(size=3)
+        # mostly turned towards the camera (K's z towards it), so many pass the angle test
+        rot = _random_rotation(rng)
+        if rng.random() < 0.7:
+            rot = look_at(where, eye + rng.normal(scale=0.3, size=3))[:3, :3]
+        markers.append(Marker(i, float(rng.uniform(0.02, 0.3)), _pose(rot, where)))
+    boards = []
+    for _ in range(int(rng.integers(0, 4))):
+        if rng.random() < 0.5:
+            where = ahead(rng.uniform(0, 640), rng.uniform(0, 480), rng.uniform(0.1, 2.0))
+        else:
+            where = eye + rotation @ rng.uniform([-1.0, -1.0, -1.5], [1.0, 1.0, 0.5])
+        boards.append(Rectangle(_pose(_random_rotation(rng), where),
+                                float(rng.uniform(0.02, 2.0)), float(rng.uniform(0.02, 2.0))))
+    return markers, boards, camera_pose
+
+
+def test_fast_paths_match_the_reference_on_hard_scenes(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The occlusion pre-test, the quick centre test and the cached scene arrays change no
+    decision and no bit of a detection, on scenes made to hit their edges; and the exact
+    occlusion test does run (on the pairs the pre-test leaves it), on a part of the pairs."""
+    calls = {"exact": 0, "kept": 0, "all": 0}
+    occluded, pairs_of = AnalyticCamera._occluded, AnalyticCamera._occlusion_pairs
+
+    def counting_occluded(self: AnalyticCamera, *args: object) -> object:
+        calls["exact"] += 1
+        return occluded(self, *args)  # type: ignore[arg-type]
+
+    def counting_pairs(self: AnalyticCamera, sc: object, t_c_w: object,
+                       candidates: list[int], *args: object) -> dict[int, list[int]]:
+        pairs = pairs_of(self, sc, t_c_w, candidates, *args)  # type: ignore[arg-type]
+        calls["kept"] += sum(len(g) for g in pairs.values())
+        calls["all"] += len(candidates) * (len(self.occluders) + len(sc.markers) - 1)  # type: ignore[attr-defined]
+        return pairs
+
+    monkeypatch.setattr(AnalyticCamera, "_occluded", counting_occluded)
+    monkeypatch.setattr(AnalyticCamera, "_occlusion_pairs", counting_pairs)
+    rng = np.random.default_rng(77)
+    visible_total = hidden_by_sheets = 0
+    for trial in range(300):
+        markers, boards, camera_pose = _hard_scene(rng)
+        cam = AnalyticCamera(INTR, seed=trial, occluders=boards,
+                             noise=AnalyticNoise(dropout_probability=0.1, min_side_px=4.0,
+                                                 max_view_angle_rad=math.radians(85.0)))
+        for step in range(2):  # the second frame runs on the cached scene
+            t = trial * 0.1 + step * 0.05
+            expected, visible_ids = _reference_detect(cam, t, markers, camera_pose)
+            got = cam.detect(t, markers, camera_pose)
+            assert [d.marker_id for d in got] == [e[0] for e in expected]
+            for d, (_, rotation, translation, corners) in zip(got, expected, strict=True):
+                assert np.array_equal(d.rotation_c_k, rotation)
+                assert np.array_equal(d.translation_c_k_m, translation)
+                assert np.array_equal(d.corners_px, corners)
+        bare = AnalyticCamera(INTR, noise=cam.noise)  # no occluders, no sheets
+        unoccluded = {m.marker_id for m in markers if bare.visible(m, [m], camera_pose)}
+        hidden_by_sheets += len(unoccluded - visible_ids)
+        visible_total += len(visible_ids)
+        for m in markers:
+            assert cam.visible(m, markers, camera_pose) == (m.marker_id in visible_ids)
+    assert visible_total > 150 and hidden_by_sheets > 100  # seen ones, and hidden ones
+    assert calls["exact"] > 30 and calls["kept"] < calls["all"] / 2
+
+
+def test_decisions_on_their_thresholds_are_the_references() -> None:
+    """Range, angle and size limits set to a marker's own distance, viewing angle cosine and
+    shortest edge (as the reference computes them): the fast camera decides these ties, and
+    the ulp either side of them, exactly as the reference does (the angle, on Python floats
+    within 1e-15 of numpy's dot, goes to numpy's dot that close to its limit)."""
+    rng = np.random.default_rng(9)
+    ties = 0
+    for trial in range(30):
+        markers, _, camera_pose = _random_scene(rng)
+        t_c_w = np.linalg.inv(camera_pose)
+        for m in markers:
+            t_c_k = t_c_w @ m.pose
+            distance = float(np.linalg.norm(t_c_k[:3, 3]))
+            cos_view = float(t_c_k[:3, 2] @ (-t_c_k[:3, 3] / distance))
+            corners = INTR.project(m.corners_k @ t_c_k[:3, :3].T + t_c_k[:3, 3]) \
+                if np.all((m.corners_k @ t_c_k[:3, :3].T + t_c_k[:3, 3])[:, 2] > 1e-6) else None
+            limits = [AnalyticNoise(min_range_m=distance), AnalyticNoise(max_range_m=distance),
+                      AnalyticNoise(min_range_m=np.nextafter(distance, 9.0)),
+                      AnalyticNoise(max_range_m=np.nextafter(distance, 0.0))]
+            if -1.0 < cos_view < 1.0:
+                angle = math.acos(cos_view)
+                limits += [AnalyticNoise(max_view_angle_rad=a) for a in (
+                    angle, np.nextafter(angle, 0.0), np.nextafter(angle, 4.0))]
+            if corners is not None:
+                edge = float(np.min(np.linalg.norm(corners - np.roll(corners, 1, axis=0),
+                                                   axis=1)))
+                limits += [AnalyticNoise(min_side_px=edge),
+                           AnalyticNoise(min_side_px=np.nextafter(edge, 1e9))]
+            for noise in limits:
+                cam = AnalyticCamera(INTR, seed=trial, noise=noise)
+                expected, visible_ids = _reference_detect(cam, 0.2, markers, camera_pose)
+                got = cam.detect(0.2, markers, camera_pose)
+                assert [d.marker_id for d in got] == [e[0] for e in expected]
+                for d, (_, rotation, translation, _) in zip(got, expected, strict=True):
+                    assert np.array_equal(d.rotation_c_k, rotation)
+                    assert np.array_equal(d.translation_c_k_m, translation)
+                ties += 1
+    assert ties > 700
+
+
+def test_the_scene_cache_follows_the_markers() -> None:
+    """The camera keeps a scene's arrays while its markers are the same objects: a marker
+    replaced (a package that moved, a new Marker), the list reordered, grown or shrunk, or
+    changed in place by the caller between frames, is seen as it is now; a marker's pose
+    cannot be changed in place."""
+    camera_pose = look_at([0.0, -1.2, 1.0], [0.0, 0.0, 1.0])
+    markers = [Marker(i, 0.1, wall_pose([x, 0.0, 1.0])) for i, x in
+               ((1, -0.3), (2, 0.0), (3, 0.3))]
+    cam = AnalyticCamera(INTR, noise=EXACT)
+
+    def same(frame: list[Marker]) -> None:
+        got = cam.detect(0.5, frame, camera_pose)
+        expected = AnalyticCamera(INTR, noise=EXACT).detect(0.5, list(frame), camera_pose)
+        assert [d.marker_id for d in got] == [d.marker_id for d in expected]
+        for a, b in zip(got, expected, strict=True):
+            assert np.array_equal(a.transform_c_k, b.transform_c_k)
+
+    same(markers)
+    markers[1] = Marker(2, 0.1, wall_pose([0.05, 0.0, 1.1]))  # moved: the caller's own list
+    same(markers)
+    markers[0] = Marker(7, 0.1, wall_pose([-0.3, 0.0, 0.9]))  # another id
+    same(markers)
+    same(markers[::-1])
+    same(markers[:2])
+    same([*markers, Marker(4, 0.1, wall_pose([0.0, 0.0, 0.8]))])
+    same([Marker(i, 0.1, wall_pose([0.1 * i - 0.3, 0.0, 1.0])) for i in range(6)])
+    same([])
+    hidden = Marker(9, 0.2, wall_pose([0.0, -0.4, 1.0]))  # in front of marker 2
+    same([*markers, hidden])
+    with pytest.raises(ValueError, match="unique"):
+        cam.detect(0.5, [*markers, Marker(2, 0.1, np.eye(4))], camera_pose)
+    with pytest.raises(ValueError, match="Marker objects"):
+        cam.detect(0.5, [markers[0], "marker"], camera_pose)  # type: ignore[list-item]
+    same(markers)  # a failed call leaves the cache as it was
+    assert len(cam.detect(0.5, (m for m in markers), camera_pose)) == 3  # any iterable
+    import copy
+    import pickle
+
+    for marker in (markers[0], pickle.loads(pickle.dumps(markers[0])), copy.deepcopy(markers[0]),
+                   copy.copy(markers[0])):
+        with pytest.raises(ValueError, match="read-only"):
+            marker.pose[0, 3] = 1.0
+        with pytest.raises(ValueError, match="read-only"):
+            marker.paper.pose[0, 3] = 1.0
+
+
+def test_one_camera_in_several_threads() -> None:
+    """A camera called from several threads at once (each its own frames) detects in each
+    what it detects alone: its reused generator is its making thread's, its scene cache is
+    replaced, never changed in place; it pickles, caches and all."""
+    import pickle
+    import threading
+
+    rng = np.random.default_rng(3)
+    scenes = [_random_scene(rng) for _ in range(12)]
+    cam = AnalyticCamera(INTR, seed=5, noise=AnalyticNoise(dropout_probability=0.2))
+
+    def frames(k: int) -> list[tuple[float, list[Marker], np.ndarray]]:
+        out = []
+        for j in range(40):
+            markers, _, pose = scenes[(k + j) % len(scenes)]
+            if j % 3 == 1:  # a moved marker: a new object in the list
+                markers = [Marker(markers[0].marker_id, markers[0].side_m,
+                                  markers[0].pose + np.diag([0.0, 0.0, 0.0, 0.0])),
+                           *markers[1:]]
+            out.append((0.1 * (k * 100 + j), markers, pose))
+        return out
+
+    def run(camera: AnalyticCamera, work: list[tuple[float, list[Marker], np.ndarray]]
+            ) -> list[list[np.ndarray]]:
+        return [[np.concatenate([d.rotation_c_k.ravel(), d.translation_c_k_m,
+                                 d.corners_px.ravel()]) for d in camera.detect(*frame)]
+                for frame in work]
+
+    work = [frames(k) for k in range(4)]
+    alone = [run(AnalyticCamera(INTR, seed=5, noise=cam.noise), w) for w in work]
+    results: dict[int, list[list[np.ndarray]]] = {}
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        threads = [threading.Thread(target=lambda k=k: results.__setitem__(k, run(cam, work[k])))
+                   for k in range(1, 4)]
+        for thread in threads:
+            thread.start()
+        results[0] = run(cam, work[0])
+        for thread in threads:
+            thread.join()
+    finally:
+        sys.setswitchinterval(interval)
+    for k in range(4):
+        for got, expected in zip(results[k], alone[k], strict=True):
+            assert len(got) == len(expected)
+            assert all(np.array_equal(a, b) for a, b in zip(got, expected, strict=True))
+    copy = pickle.loads(pickle.dumps(cam))
+    assert all(np.array_equal(a, b) for a, b in zip(run(copy, work[0])[5], alone[0][5],
+                                                      strict=True))
+
+
+def test_markers_at_the_camera_plane_are_left_to_the_exact_test() -> None:
+    """With no minimum range, a half-millimetre marker 0.8 mm ahead (its corners nearer the
+    camera plane than the pre-test bounds images, so its pairs go to the exact test; nearer
+    than the 1 mm depth tie, so nothing hides it) is decided as the reference decides."""
+    camera_pose = look_at([0.0, -1.0, 1.0], [0.0, 0.0, 1.0])
+    tiny = Marker(1, 0.0005, wall_pose([0.0, -0.9992, 1.0]))  # 0.8 mm ahead
+    aside = Marker(2, 0.0005, wall_pose([0.0004, -0.9992, 1.0]))
+    between = Rectangle(wall_pose([0.0, -0.9995, 1.0]), 0.0002, 0.0002)
+    for occluders, markers in (([], [tiny]), ([between], [tiny]), ([between], [aside]),
+                               ([], [tiny, aside])):
+        cam = AnalyticCamera(INTR, occluders=occluders,
+                             noise=AnalyticNoise(min_range_m=0.0, max_view_angle_rad=1.5))
+        expected, _ = _reference_detect(cam, 0.0, markers, camera_pose)
+        got = cam.detect(0.0, markers, camera_pose)
+        assert [d.marker_id for d in got] == [e[0] for e in expected]
+        for d, (_, rotation, translation, _) in zip(got, expected, strict=True):
+            assert np.array_equal(d.rotation_c_k, rotation)
+            assert np.array_equal(d.translation_c_k_m, translation)
+    assert [d.marker_id for d in AnalyticCamera(
+        INTR, noise=AnalyticNoise(min_range_m=0.0)).detect(0.0, [tiny], camera_pose)] == [1]
+
+
+def test_camera_pose_checks() -> None:
+    cam = AnalyticCamera(INTR)
+    marker = Marker(5, 0.15, wall_pose([0.0, 0.0, 1.0]))
+    pose = look_at([0.0, -1.0, 1.0], [0.0, 0.0, 1.0])
+    for bad, message in ((np.eye(3), "shape"), ("pose", "array of numbers"),
+                         (np.full((4, 4), np.nan), "finite"), (2.0 * pose, "rigid"),
+                         (np.diag([1.0, 1.0, -1.0, 1.0]), "rigid"),  # a reflection
+                         (pose + np.diag([0.0, 0.0, 0.0, 1e-7]), "rigid")):
+        with pytest.raises(ValueError, match=message):
+            cam.detect(0.0, [marker], bad)
+    from missionlang.sim.camera import _rigid
+    far = pose.copy()
+    far[:3, 3] = [1e308, 1e308, 1e308]  # finite, though the sum of its entries is not
+    assert np.array_equal(_rigid("camera_pose", far), far)
+    nearly = pose.copy()
+    nearly[:3, :3] *= 1.0 + 4e-7  # within the 1e-6 a rigid transform is allowed
+    assert [d.marker_id for d in cam.detect(0.0, [marker], nearly)] == [5]
+
+
 def test_look_at_is_unchanged_by_its_fast_cross_product() -> None:
     rng = np.random.default_rng(5)
     for _ in range(200):
@@ -378,6 +677,28 @@ def test_look_at_is_unchanged_by_its_fast_cross_product() -> None:
         expected[:3, :3] = np.column_stack([x, np.cross(z, x), z])
         expected[:3, 3] = eye
         assert np.array_equal(look_at(eye, target, up), expected)
+
+
+def test_look_at_checks_its_arguments() -> None:
+    for args, message in ((([0.0, 0.0], [1.0, 0.0, 0.0]), "shape"),
+                          (([0.0, 0.0, np.nan], [1.0, 0.0, 0.0]), "finite"),
+                          ((np.array([0.0, 0.0, np.inf]), [1.0, 0.0, 0.0]), "finite"),
+                          ((np.zeros(3), np.zeros(3)), "differ"),
+                          ((np.zeros(3), np.array([0.0, 0.0, 2.0])), "parallel"),
+                          ((np.zeros(3), np.ones(3), np.array([1.0, np.nan, 0.0])), "finite")):
+        with pytest.raises(ValueError, match=message):
+            look_at(*args)
+    assert np.array_equal(look_at([0, -1, 1], (0, 0, 1), [0, 0, 1]),
+                          look_at(np.array([0.0, -1.0, 1.0]), np.array([0.0, 0.0, 1.0])))
+
+
+def test_detection_distance_is_the_norm_of_its_translation() -> None:
+    rng = np.random.default_rng(8)
+    for _ in range(500):
+        stack = rng.normal(size=(3, 4, 4)) * 10.0 ** rng.integers(-3, 3)
+        for translation in (stack[1, :3, 3], stack[2, 0, :3].copy()):
+            d = MarkerDetection(1, np.eye(3), translation, np.zeros((4, 2)))
+            assert d.distance_m == float(np.linalg.norm(translation))
 
 
 def test_rendered_detect_searches_only_the_markers_region_and_finds_the_same() -> None:
@@ -404,3 +725,45 @@ def test_noise_stream_is_the_seed_sequence_of_the_words() -> None:
         assert np.array_equal(
             _stream(*words).standard_normal(7),
             np.random.default_rng(np.random.SeedSequence(list(words))).standard_normal(7))
+
+
+def test_fast_noise_streams_draw_the_seed_sequence_numbers() -> None:
+    """_NoiseStreams (numpy's seeding redone on Python ints, one generator reused) gives the
+    generator of SeedSequence([seed, t_us, id]): the same PCG64 state and the same draws, for
+    words across the 32-bit range and beyond it, whatever was asked before (calls in a random
+    order, frames revisited, several seeds through one object)."""
+    from missionlang.sim.camera import _NoiseStreams
+    rng = np.random.default_rng(12)
+    edges = [0, 1, 2**31, 2**32 - 1]
+    words = [(int(s), int(t), int(i)) for s in edges for t in edges for i in edges]
+    words += [(int(rng.integers(0, 2**32)), int(rng.integers(0, 2**32)),
+               int(rng.integers(0, 50))) for _ in range(1500)]
+    words += [(int(s), int(t), int(i)) for s in (0, 5) for t in rng.integers(0, 10**8, 40)
+              for i in (0, 3, 49)]
+    words += [(2**32, 0, 1), (1, 2**33 + 5, 2), (3, 4, 2**40)]  # more than 32 bits: numpy's
+    order = rng.permutation(len(words))
+    streams = _NoiseStreams()
+    for k in [*order, *order[:100]]:
+        w = words[k]
+        reference = np.random.default_rng(np.random.SeedSequence(list(w)))
+        fast = streams(*w)
+        assert fast.bit_generator.state == reference.bit_generator.state, w
+        assert fast.random() == reference.random()
+        assert np.array_equal(fast.standard_normal(6), np.concatenate(
+            [reference.standard_normal(3), reference.standard_normal(3)]))
+
+
+def test_dot_is_the_one_of_the_matmul_stacks() -> None:
+    """_dot (numpy's vecdot, where there is one) rounds as the (1 x 3) @ (3 x 1) stacks and
+    the 1-D dot do, broadcast and on strided views alike."""
+    from missionlang.sim.camera import _dot, _dot_matmul
+    rng = np.random.default_rng(4)
+    for _ in range(300):
+        scale = 10.0 ** rng.integers(-6, 6)
+        a, b = rng.normal(size=(6, 3)) * scale, rng.normal(size=(6, 3))
+        assert np.array_equal(_dot(a, b), _dot_matmul(a, b))
+        assert np.array_equal(_dot(a, b), [a[i] @ b[i] for i in range(6)])
+        poses = rng.normal(size=(5, 4, 4))
+        direction = rng.normal(size=(3, 5, 1, 3)) * scale
+        assert np.array_equal(_dot(direction, poses[:, :3, 2]),
+                              _dot_matmul(direction, poses[:, :3, 2]))
