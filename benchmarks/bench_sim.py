@@ -19,9 +19,12 @@ Keys written with --json (every figure is measured in this run):
 * ``rtf_pymunk_floor``: only ``space.step`` of the same world, built the same way, for the same
   simulated time with nothing flying it (the vehicle falls and lands, everything falls
   asleep): what pymunk alone costs at rest.
-* ``rtf_pymunk_in_flight``: the wall time of the ``space.step`` calls inside one analytic
-  flight (timed one by one, in a separate flight): pymunk's share of the flown world, with the
-  arm's constraints and the vehicle awake.
+* ``rtf_pymunk_in_flight``: the wall time of the space's physics steps inside one analytic
+  flight (the adapter's ``_space_step`` calls, timed one by one, in a separate flight):
+  pymunk's share of the flown world, with the arm's constraints and the vehicle awake. The
+  adapter calls Chipmunk's step directly when pymunk's Python bookkeeping around it has
+  nothing to do (missionlang.sim._body_access.space_stepper), so this is cheaper than
+  ``space.step``, which the floor below times.
 
 Each ``rtf_*`` is the median over the reps, with ``*_p90`` (the p90 of the wall time, i.e.
 the slow end) and ``*_spread`` ([slowest, fastest] rep); ``rtf_analytic_cpu`` and
@@ -138,8 +141,9 @@ def pymunk_floor(seed: int = 0) -> float:
 def pymunk_in_flight(seed: int = 0) -> float:
     """Wall seconds spent inside ``space.step`` during one analytic flight."""
     adapter = make_adapter(seed)
-    space = adapter.space
-    step = space.step
+    # The adapter steps its space through _space_step (space.step, or the same C step without
+    # pymunk's Python bookkeeping when there is none to do); time that.
+    step = adapter._space_step
     spent = [0.0]
     clock = time.perf_counter
 
@@ -148,7 +152,7 @@ def pymunk_in_flight(seed: int = 0) -> float:
         step(dt)
         spent[0] += clock() - start
 
-    space.step = timed_step  # type: ignore[method-assign]
+    adapter._space_step = timed_step
     empty: dict[str, Any] = {}
     gc.disable()
     try:
@@ -247,7 +251,7 @@ def main() -> None:
          f"target >= {TARGET_RTF:g}"),
         ("rtf_rendered (sim adapter, rendered cam)", "rtf_rendered",
          f"target >= {TARGET_RENDERED_RTF:g}; {source}"),
-        ("rtf_pymunk_in_flight (its space.step calls)", "rtf_pymunk_in_flight",
+        ("rtf_pymunk_in_flight (its physics steps)", "rtf_pymunk_in_flight",
          "pymunk's share of the flight"),
         ("rtf_pymunk_floor (space.step only, at rest)", "rtf_pymunk_floor",
          "same world, same time"),

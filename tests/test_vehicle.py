@@ -562,3 +562,46 @@ def test_imu_noise_is_a_function_of_seed_and_step_across_blocks() -> None:
     assert sample.pitch_rad == pytest.approx(pitch + cfg.imu.attitude_noise_std_rad * row[4],
                                              abs=1e-15)
     assert np.isfinite(row).all()
+
+
+def _falling_box_space() -> tuple[pymunk.Space, pymunk.Body]:
+    space = pymunk.Space()
+    space.gravity = (0.0, -9.81)
+    ground = pymunk.Segment(space.static_body, (-2.0, 0.0), (2.0, 0.0), 0.01)
+    ground.friction = 0.8
+    body = pymunk.Body(1.0, 0.01)
+    body.position, body.angle, body.angular_velocity = (0.0, 0.2), 0.3, 1.0
+    box = pymunk.Poly.create_box(body, (0.2, 0.1))
+    box.friction, box.collision_type = 0.8, 7
+    space.add(ground, body, box)
+    return space, body
+
+
+def test_space_stepper_steps_as_space_step_and_keeps_pymunks_bookkeeping() -> None:
+    """Bit for bit the same motion (a box falling onto the ground and settling), and with a
+    collision handler in the space it is pymunk's own step, so callbacks and what they queue
+    behave as pymunk documents."""
+    from missionlang.sim._body_access import space_stepper
+
+    plain, plain_body = _falling_box_space()
+    fast, fast_body = _falling_box_space()
+    step = space_stepper(fast)
+    for _ in range(600):
+        plain.step(0.001)
+        step(0.001)
+    assert (fast_body.position, fast_body.angle, fast_body.velocity) == (
+        plain_body.position, plain_body.angle, plain_body.velocity)
+    assert fast_body.position.y < 0.1  # it fell and lies on the ground
+    # A handler that queues a post-step callback: it runs after the step, as with space.step.
+    ran: list[int] = []
+    fast.on_collision(7, None, post_solve=lambda arb, space, data: space.add_post_step_callback(
+        lambda *args: ran.append(1), "once"))
+    step(0.001)
+    assert ran == [1] and not fast._post_step_callbacks
+    # Adding a body from outside a step, then stepping: the new body is checked and moves.
+    extra = pymunk.Body(0.5, 0.01)
+    extra.position = (1.0, 1.0)
+    fast.add(extra, pymunk.Circle(extra, 0.05))
+    step(0.01)
+    step(0.01)  # (Chipmunk moves a body by the velocity it had before the step)
+    assert extra.position.y < 1.0 and extra.velocity.y < 0.0

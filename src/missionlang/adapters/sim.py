@@ -75,6 +75,7 @@ from missionlang.estimation.contact_force import ContactForceEstimator
 from missionlang.estimation.thrust_gain import ThrustGainEstimator
 from missionlang.faults import FAULT_KINDS, Fault
 from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue
+from missionlang.sim._body_access import space_stepper
 from missionlang.sim.adhesion import AdhesionConfig, AdhesivePayload
 from missionlang.sim.arm_body import ArmBody, ArmBodyConfig
 from missionlang.sim.camera import (
@@ -356,7 +357,14 @@ class SimAdapter(Adapter):
         self.wind = WindModel(WindConfig(steady_m_s=(w.wind.x_m_s, w.wind.z_m_s),
                                          gust_std_m_s=w.wind.gust_std_m_s),
                               seed=noise_seed ^ _WIND_SEED_SALT)
-        self._drag_at, self._dt_s = self.wind.drag_at, self.vehicle.dt_s
+        self._dt_s = self.vehicle.dt_s
+        self._space_step = space_stepper(self.space)  # space.step, less pymunk's Python
+        self._drag_linear = self.wind.linear_drag_kg_s  # (the wind's config is fixed)
+        self._drag_quadratic = self.wind.half_rho_cda_kg_m
+        # The air velocity of the current gust block, and the first physics step of the next
+        # block (or of an injected gust's change, which sets it to 0): _air_force.
+        self._air = (0.0, 0.0)
+        self._air_next = 0
         self.vehicle.external_force = self._air_force
         self.controller = AccelerationController(SIM_CONTROLLER_CONFIG)
         self.thrust_gain = ThrustGainEstimator()
@@ -523,7 +531,7 @@ class SimAdapter(Adapter):
         adhesive's updates after it."""
         v = self.vehicle
         target = math.floor(t / v.dt_s + 1e-9)
-        space, dt = self.space, v.dt_s
+        step, dt = self._space_step, v.dt_s
         before, after = v.before_physics_step, v.after_physics_step
         gripper, adhesive = self.gripper, self.adhesive
         # The gripper's check after every step, only where the pad could reach a plate before
@@ -536,7 +544,7 @@ class SimAdapter(Adapter):
             if k >= self._next_change:
                 self._fault_changes(k)
             before()
-            space.step(dt)
+            step(dt)
             after()
             if update is not None:
                 update()
@@ -568,9 +576,26 @@ class SimAdapter(Adapter):
     def _air_force(self, k: int, vx: float, vz: float) -> tuple[float, float]:
         """The vehicle's ``external_force`` hook for physics step ``k``: the wind's drag at
         the body's velocity, plus the ``external_force`` faults' push (N, world x and z)."""
-        fx, fz = self._drag_at(k * self._dt_s, vx, vz)
+        # WindModel.drag_at, written out here: it runs every physics step, and the air velocity
+        # changes only once per gust block (10 steps), so it is taken from the wind only then.
+        if k >= self._air_next:
+            self._refresh_air(k)
+        ax, az = self._air
+        rx, rz = ax - vx, az - vz
+        c = self._drag_linear + self._drag_quadratic * math.sqrt(rx * rx + rz * rz)
         ex, ez = self._external_n
-        return fx + ex, fz + ez
+        return c * rx + ex, c * rz + ez
+
+    def _refresh_air(self, k: int) -> None:
+        """The air velocity from physics step ``k`` on, and the step where it next changes:
+        the first one in a later gust block (the block of step j is WindModel.block_of(j dt))."""
+        dt, wind = self._dt_s, self.wind
+        self._air = wind.air_velocity_m_s(k * dt)
+        block = wind.block_of(k * dt)
+        nxt = k + 1
+        while wind.block_of(nxt * dt) == block:
+            nxt += 1
+        self._air_next = nxt
 
     def _next_fault_step(self) -> float:
         candidates = [float(step) for step, index in self._fault_starts[:1]]
@@ -625,6 +650,7 @@ class SimAdapter(Adapter):
         self._external_n = (sum(f.arg("x") for f in forces), sum(f.arg("z") for f in forces))
         gusts = [f for f in self._active.values() if f.kind == "wind_gust"]
         self.wind.extra_m_s = (sum(f.arg("x") for f in gusts), sum(f.arg("z") for f in gusts))
+        self._air_next = 0  # the air velocity again at the next step
 
     def _imu(self) -> tuple[Any, bool]:
         """The IMU sample now and whether it is valid (an imu_nan fault: the last good one,

@@ -1,4 +1,5 @@
-"""Reads and writes of a pymunk body's state for the 1 kHz physics loop, one C call each.
+"""Reads and writes of a pymunk body's state for the 1 kHz physics loop, one C call each, and
+the space's step.
 
 pymunk's ``Body`` properties wrap each Chipmunk getter in Python (``body.velocity`` builds a
 ``Vec2d`` from the C vector; assignments go through a ``__setattr__`` mix-in), which costs more
@@ -8,6 +9,11 @@ numbers: a velocity or a vector here is Chipmunk's ``cpVect`` with ``.x`` and ``
 
 If a pymunk release stops exposing its cffi module or the body's handle, every function falls
 back to the public property, with the same results (tests/test_vehicle.py checks both ways).
+
+:func:`space_stepper` gives ``space.step`` without pymunk's Python bookkeeping around the C
+step (0.64 against 0.23 µs a call) whenever that bookkeeping has nothing to do: no collision
+handler that could run Python inside the step, and nothing queued to add, remove or call
+after it. Otherwise it calls ``space.step`` itself.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ __all__ = [
     "get_velocity",
     "handle",
     "set_torque",
+    "space_stepper",
 ]
 
 
@@ -78,3 +85,36 @@ _chosen = _direct()
 FAST = _chosen is not None
 (handle, get_velocity, get_angle, get_angular_velocity, get_torque, set_torque,
  apply_force_at_local_point) = _chosen if _chosen is not None else _public()
+
+
+def space_stepper(space: pymunk.Space) -> Callable[[float], None]:
+    """A function ``step(dt)`` that does what ``space.step(dt)`` does (see the module
+    docstring for when it takes the shortcut)."""
+    try:
+        from pymunk._chipmunk import lib  # type: ignore[import-not-found]  # (cffi, no stubs)
+
+        c_step = lib.cpSpaceStep
+        handle = space._space
+        pending = (space._handlers, space._add_later, space._remove_later,
+                   space._post_step_callbacks, space._bodies_to_check)
+        removed = space._removed_shapes
+    except (ImportError, AttributeError):
+        return space.step
+    handlers, add_later, remove_later, post_step, to_check = pending
+    slow = space.step
+
+    def step(dt: float) -> None:
+        if handlers or add_later or remove_later or post_step or to_check or space.threaded:
+            slow(dt)
+            return
+        # As pymunk's step: locked while Chipmunk steps (so nothing is added mid-step), and
+        # the shapes removed during the last step forgotten after it.
+        space._locked = True
+        try:
+            c_step(handle, dt)
+        finally:
+            space._locked = False
+        if removed:
+            removed.clear()
+
+    return step

@@ -496,10 +496,10 @@ class Vehicle:
             raise ValueError(f"cannot step back: t_s {t_s!r} is before the current time "
                              f"{self.time_s!r}")
         steps = target - self._step_index
-        space, dt = self.space, self.dt_s
+        step, dt = _ba.space_stepper(self.space), self.dt_s
         for _ in range(steps):
             self.before_physics_step()
-            space.step(dt)
+            step(dt)
             self.after_physics_step()
         return steps
 

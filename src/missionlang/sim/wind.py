@@ -70,10 +70,24 @@ class WindModel:
         self._cached_extra = self.extra_m_s
         self._cached_air = (0.0, 0.0)
 
+    @property
+    def linear_drag_kg_s(self) -> float:
+        """The linear drag coefficient (N per m/s of relative air speed)."""
+        return self._linear
+
+    @property
+    def half_rho_cda_kg_m(self) -> float:
+        """rho C_d A / 2: the quadratic drag is this times |v_rel| v_rel."""
+        return self._half_rho_cda
+
+    def block_of(self, t_s: float) -> int:
+        """The gust block ``t_s`` falls in (the gust is constant within one)."""
+        return math.floor(t_s / self.config.update_period_s + 1e-9)
+
     def air_velocity_m_s(self, t_s: float) -> tuple[float, float]:
         """The air velocity at ``t_s`` (call with non-decreasing times)."""
         cfg = self.config
-        block = math.floor(t_s / cfg.update_period_s + 1e-9)
+        block = self.block_of(t_s)
         if cfg.gust_std_m_s > 0.0:
             while self._block < block:
                 self._block += 1
@@ -94,7 +108,7 @@ class WindModel:
         """:meth:`drag_n` without the tuple (it runs every physics step): the air velocity is
         worked out again only when ``t_s`` enters a new gust block, or the injected gust
         changed."""
-        block = math.floor(t_s / self.config.update_period_s + 1e-9)
+        block = self.block_of(t_s)
         if block != self._cached_block or self.extra_m_s is not self._cached_extra:
             self._cached_air = self.air_velocity_m_s(t_s)
             self._cached_block, self._cached_extra = block, self.extra_m_s
