@@ -20,8 +20,10 @@ position on a real (or simulated) vehicle:
 * the MPC gets the Euler-angle rates it models from the change of roll and pitch between
   ticks (the signal table has no gyro), and sends its command two model steps (40 ms) ahead
   to cover the autopilot's command delay and attitude lag (aa §6.9 looks ahead for the same
-  reason); the acceleration controller likewise takes its feed-forward acceleration from
-  slightly ahead on the reference.
+  reason); the acceleration controller takes its feed-forward from the reference a command
+  delay ahead, through the inverse of the autopilot's second-order attitude response (the
+  reference's jerk and snap, :func:`~missionlang.control.acceleration.attitude_feedforward`),
+  plus the air drag on the reference velocity.
 
 The disturbance estimate takes seconds to build up, and every state of a mission runs a
 fresh flight, so each flight behavior publishes it (:func:`flight_publishes`, the shared prefix
@@ -45,9 +47,11 @@ from typing import TYPE_CHECKING, Any
 from missionlang.behavior import quantity_param
 from missionlang.control.acceleration import (
     AccelerationController,
+    AttitudeResponse,
     RPYTCommand,
     TrackingReference,
     VehicleState,
+    attitude_feedforward,
 )
 from missionlang.control.config import AccelerationControllerConfig
 from missionlang.signals import SignalSpec, SignalType
@@ -57,10 +61,13 @@ if TYPE_CHECKING:  # numpy, scipy and CasADi load when a flight starts, not when
     from missionlang.control.trajectory import ReferenceTrajectory, RestToRest
 
 __all__ = [
+    "ATTITUDE_RESPONSE",
     "CONTROLLERS",
+    "DRAG_PER_S",
     "FLIGHT_GAINS",
     "FLIGHT_READS",
     "INTEGRAL_GAIN_PER_S3",
+    "MAX_LEAD_M_S2",
     "Leg",
     "ReferenceFlight",
     "controller_param",
@@ -114,26 +121,50 @@ FLIGHT_READS: tuple[str, ...] = (
     "velocity.x", "velocity.y", "velocity.z", "estimator.thrust_gain", *_ESTIMATES,
 )
 
-#: Gains of the acceleration controller as the flight behaviors fly it (mine). The paper's
-#: deployed gains (Kp 2 / 1, Kd 5 / 7, control/config.py) limit-cycle on an autopilot whose
-#: attitude responds at 4 rad/s behind a 20 ms delay (the simulation's, aa §6.9), as
-#: docs/adapters.md reports for the sim's own position loop; these softer ones keep the
-#: phase margin, and the feed-forward of the degree-9 reference does most of the work.
+#: Gains of the acceleration controller as the flight behaviors fly it (mine, tuned in the
+#: sim). The paper's deployed gains (Kp 2 / 1, Kd 5 / 7, control/config.py) limit-cycle on an
+#: autopilot whose attitude responds at 4 rad/s behind a 20 ms delay (the simulation's,
+#: aa §6.9), as docs/adapters.md reports for the sim's own position loop (30 s hover after a
+#: 10 cm step: pitch std 0.008-0.010 rad, x swinging +-2 cm). Horizontally the deployed Kp 2
+#: is kept with Kd 3.5: the same step overshoots 0.7-1.2 cm without the integral (2.5-3.5 cm
+#: with it) and then holds within +-1 cm, pitch std 0.0015 rad; Kp 3 / Kd 4 limit-cycles
+#: (pitch std 0.013 rad). pick_place, 8 seeds, x MAE: Kp/Kd 1/2.5 (the earlier gains, with
+#: z 1/2.5) 1.36 cm, 1.5/3 0.92, 2/3 0.92, 1.5/3.5 0.77, 2/3.5 0.80, 2/4 0.82, 2.5/4 0.96.
+#: Vertically the thrust acts without the attitude's lag, so z takes stiffer gains: a 10 cm
+#: step at Kp 6 / Kd 5 settles in 1.7 s with 2 mm of overshoot; z MAE (8 seeds) 1/2.5
+#: 0.64 cm, 2/3 0.46, 4/4 0.31, 4/5 0.29, 6/5 0.24, 9/6 0.20. The feed-forward through the
+#: attitude's response (:func:`attitude_feedforward`, below) does most of the work.
 FLIGHT_GAINS = AccelerationControllerConfig(
-    position_gain_xy_per_s2=1.0, position_gain_z_per_s2=1.0, velocity_gain_xy_per_s=2.5,
-    velocity_gain_z_per_s=2.5, max_feedback_acc_m_s2=2.0)
+    position_gain_xy_per_s2=2.0, position_gain_z_per_s2=6.0, velocity_gain_xy_per_s=3.5,
+    velocity_gain_z_per_s=5.0, max_feedback_acc_m_s2=2.0)
 
 #: Integral gain on the horizontal position error (aa §7.2, RPYT velocity controller ki_xy
 #: 0.5; the original integrates the velocity error, this integrates the position error, which
-#: is what removes a standing offset), in (m/s^2) per (m s).
+#: is what removes a standing offset), in (m/s^2) per (m s). With the gains above, 0.25, 0.5
+#: and 1.0 gave x MAE 0.78, 0.80 and 0.84 cm in pick_place (8 seeds).
 INTEGRAL_GAIN_PER_S3 = 0.5
 #: Anti-windup: the disturbance estimate is clamped to this norm (m/s^2, mine: a tenth of g).
 MAX_DISTURBANCE_M_S2 = 1.0
-#: The acceleration controller takes its feed-forward this far ahead on the reference (mine):
-#: about the attitude's lag behind a command, 2 zeta / omega_n of its second-order response
-#: (0.44 s at omega_n 4 rad/s, zeta 0.875, aa §6.9). In the sim it cut the tracking error of a
-#: 1.1 m move from 21 cm to 6 cm (0.2 s: 11 cm, 0.5 s: 8 cm).
-FEEDFORWARD_LEAD_S = 0.4
+#: The autopilot's attitude response the feed-forward inverts (aa §6.9: the MPC's model, the
+#: sim's autopilot) and its command delay (20 ms, the sim's; docs/vehicle.md). The reference
+#: is sampled this delay plus half a control tick ahead (a command holds for a tick: on
+#: average it acts half a tick after it is sent); in pick_place (8 seeds) a lead of 0.01,
+#: 0.03 (this) and 0.06 s gave x MAE 0.77, 0.80 and 1.17 cm.
+ATTITUDE_RESPONSE = AttitudeResponse()
+#: The control tick assumed before a flight's second command (s; the missions run at 50 Hz).
+NOMINAL_TICK_S = 0.02
+#: The largest lead (jerk and snap terms) the feed-forward adds (m/s^2, mine): the missions'
+#: quickest references need up to 2.2 m/s^2 (0.43 m in 2 s, the visual servo's shortest), a
+#: 2 cm correction in poke_grasp's old 0.5 s grip check asked for 9 m/s^2, a tilt the
+#: autopilot cannot follow (the tilt-limited command's thrust then threw the vehicle up and
+#: back, and the pick lost the package's marker).
+MAX_LEAD_M_S2 = 2.5
+#: Feed-forward of the air drag on the reference velocity (1/s: m/s^2 per m/s, horizontal).
+#: Measured in the sim: constant-velocity references at +-0.6 m/s on three seeds, the
+#: integral's steady estimate in the cruise against the one in hover, 0.094 +- 0.02 /s (the
+#: sim's rotor drag, 0.3 kg/s on the default world's 3.2 kg). Without it the integral makes up
+#: the drag only after seconds, so every move lags: x MAE 1.12 cm without, 0.80 cm with it.
+DRAG_PER_S = 0.094
 #: The MPC sends the command this many model steps (20 ms each) ahead, to cover the
 #: autopilot's command delay (the original looks ahead up to 0.2 s, aa §6.9). In the sim one
 #: step oscillated after about 10 s of hover; two held 30 s within 3 cm on four seeds.
@@ -388,13 +419,24 @@ class ReferenceFlight:
                                           yaw_rad=float(p[3]), yaw_rate_rad_s=float(v[3]))
             cmd = self._mpc.update(t, state, reference)
         else:
-            # The feed-forward acceleration from a little ahead: the attitude takes that long
-            # to turn the thrust where the reference wants it.
-            a = self.trajectory.sample(t - self._start_s + FEEDFORWARD_LEAD_S)[2]
+            # The feed-forward from a little ahead (the command delay), through the inverse of
+            # the attitude's response (its lag behind a command), plus the air drag.
+            from missionlang.control.trajectory import jerk_and_snap
+
+            ahead = (t - self._start_s + ATTITUDE_RESPONSE.delay_s
+                     + 0.5 * (dt if dt > 0.0 else NOMINAL_TICK_S))
+            _, v_ahead, a_ahead = self.trajectory.sample(ahead)
+            jerk, snap = jerk_and_snap(self.trajectory, ahead)
+            ff = attitude_feedforward(
+                (float(a_ahead[0]), float(a_ahead[1]), float(a_ahead[2])),
+                (float(jerk[0]), float(jerk[1]), float(jerk[2])),
+                (float(snap[0]), float(snap[1]), float(snap[2])),
+                state.yaw_rad, ATTITUDE_RESPONSE, MAX_LEAD_M_S2)
             reference = TrackingReference((float(p[0]), float(p[1]), float(p[2])),
                                           (float(v[0]), float(v[1]), float(v[2])),
-                                          (float(a[0]) - d[0], float(a[1]) - d[1],
-                                           float(a[2]) - d[2]),
+                                          (ff[0] + DRAG_PER_S * float(v_ahead[0]) - d[0],
+                                           ff[1] + DRAG_PER_S * float(v_ahead[1]) - d[1],
+                                           ff[2] - d[2]),
                                           yaw_rad=float(p[3]), yaw_rate_rad_s=float(v[3]))
             cmd = self._accel.update(t, state, reference)
         return rpyt(cmd)

@@ -44,8 +44,8 @@ from missionlang.control.acceleration import (
     AccelerationController,
     TrackingReference,
 )
+from missionlang.control.config import AccelerationControllerConfig
 from missionlang_behaviors._flight import (
-    FLIGHT_GAINS,
     ReferenceFlight,
     position,
     rpyt,
@@ -60,6 +60,7 @@ __all__ = [
     "ALIGN_GAIN_PER_S",
     "ArmGeometry",
     "CONTACT_ONSET_N",
+    "FORCE_LOOP_GAINS",
     "FORCE_LOOP_KI_PER_S2",
     "FORCE_LOOP_KV_PER_S",
     "ForceLoop",
@@ -234,6 +235,8 @@ class MarkerTrack:
                     self.frame = None
                     self.last_seen_s = t
                 self.marker_id = current
+        if self.marker_id is None:  # (not reached: an id is given or was just read)
+            return False
         record = find(signals.get("camera.detections"), self.marker_id)
         if record is None:
             return False
@@ -435,6 +438,28 @@ class ServoReference:
                 v[i] += k.direction[i] * n[1]
                 a[i] += k.direction[i] * n[2]
         return p, v, a
+
+    def derivative(self, t: float, order: int) -> Any:
+        """The ``order``-th time derivative (3 jerk, 4 snap; 1-4) at ``t``, exact: the
+        profile's and the poke's (for the controller's feed-forward through the attitude's
+        lag, :func:`missionlang.control.trajectory.jerk_and_snap`)."""
+        import numpy as np
+
+        from missionlang.control.poke import poke_offset
+        from missionlang.control.trajectory import profile
+
+        if order not in (1, 2, 3, 4):
+            raise ValueError(f"order must be 1 to 4, got {order!r}")
+        T = self._duration_s
+        tau = min(max(t / T, 0.0), 1.0)
+        s = profile(tau, order) / T ** order
+        out = np.array([(g - b) * s for g, b in zip(self._goal, self._start, strict=True)])
+        k = self._poke
+        if k is not None and t > T + k.delay_s:
+            n = poke_offset(t - T - k.delay_s, k.amplitude_m, k.frequency_hz, order)
+            for i in range(3):
+                out[i] += k.direction[i] * n
+        return out
 
 
 def _duration(start: Sequence[float], goal: Sequence[float], speed_m_s: float,
@@ -642,6 +667,14 @@ class FrameServo:
 
 # ------------------------------------------------------------------------ force loop
 
+#: The gains of the acceleration controller in the force loop (holding the axes across the
+#: surface normal; along it the loop sets the acceleration): the flight behaviors' earlier
+#: gains (mine), kept when the flight gains were stiffened. With the stiffer flight gains
+#: (Kp 2 / 6, Kd 3.5 / 5) check_adhesion ended "detached" in the sensor-placement chain of
+#: tests/test_behaviors_manipulation.py.
+FORCE_LOOP_GAINS = AccelerationControllerConfig(
+    position_gain_xy_per_s2=1.0, position_gain_z_per_s2=1.0, velocity_gain_xy_per_s=2.5,
+    velocity_gain_z_per_s=2.5, max_feedback_acc_m_s2=2.0)
 #: The velocity PI loop along the surface normal of ``press`` / ``check_adhesion`` (mine):
 #: proportional gain (1/s) and integral gain (1/s^2). In contact the velocity error stays,
 #: so the integral brings the push up to its force limit in a second or two.
@@ -666,7 +699,7 @@ class ForceLoop:
     behaviors' gains, as ``rpyt``."""
 
     def __init__(self) -> None:
-        self._controller = AccelerationController(FLIGHT_GAINS)
+        self._controller = AccelerationController(FORCE_LOOP_GAINS)
         self.direction = (1.0, 0.0, 0.0)
         self._hold = (0.0, 0.0, 0.0)
         self._yaw = 0.0

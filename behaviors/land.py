@@ -74,6 +74,23 @@ class Descent:
             acc[2] = -v * fade / tau
         return p, vel, acc
 
+    def derivative(self, t: float, order: int) -> Any:
+        """The ``order``-th time derivative (1-4) at ``t`` (x, y, yaw: 0), t clamped to 0 as
+        :meth:`sample` clamps it: the exponential's, exact."""
+        import numpy as np
+
+        if order not in (1, 2, 3, 4):
+            raise ValueError(f"order must be 1 to 4, got {order!r}")
+        t = max(t, 0.0)
+        v, tau = self._speed, self._ramp
+        out = np.zeros(4)
+        if min(v * (t - tau * (1.0 - math.exp(-t / tau))), _MAX_DESCENT_M) < _MAX_DESCENT_M:
+            fade = math.exp(-t / tau)
+            # the velocity -v + v e^(-t/tau), differentiated order - 1 times
+            out[2] = (-v * (1.0 - fade) if order == 1
+                      else v * (-1.0) ** (order - 1) * fade / tau ** (order - 1))
+        return out
+
 
 class Land(Behavior):
     """Descend at ``speed`` until on the ground for ``dwell``, disarm, ``done``."""

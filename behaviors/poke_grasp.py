@@ -47,8 +47,12 @@ from missionlang_behaviors._manipulation import (
     servo_params,
 )
 
-#: The reference back to the stand-off when the switch closes or opens (s, mine).
-CHECK_DURATION_S = 0.5
+#: The reference back to the stand-off when the switch closes or opens (s, mine). 0.5 s (the
+#: earlier value) was needlessly quick for a lift of a few centimetres: following even a
+#: centimetre's sideways correction that fast needs more tilt than an attitude responding at
+#: 4 rad/s gives. Over 40 pick_place trials in the sim 0.5 s cost two pick retries (mean pick
+#: time 7.28 s), 1 s none (6.78 s); the grip test itself is the arm's lift and 'hold'.
+CHECK_DURATION_S = 1.0
 
 _GOAL = servo_params(-0.51, 0.315, tolerance=0.05, dwell=0.0, min_duration=2.0)
 

@@ -26,7 +26,11 @@ params:
   height: {default: 1.3 m, unit: m, min: 0.8 m, max: 3 m, description: Take-off and search height.}
   home_x: {default: 0 m, unit: m, description: Where the vehicle lands at the end (x).}
   search_x: {default: 0 m, unit: m, description: Where the vehicle looks for packages (x).}
-  search2_x: {default: 0.6 m, unit: m, description: The second pose to look from (x).}
+  # 0.5 m (was 0.6 m): from x 0.6 m, z 1.7 m the blue package's marker (x 1.5 m) lies at the
+  # lower edge of the nose camera's view (53 deg down, the image's edge at 53.4 deg for a level
+  # vehicle): a vehicle holding the pose within 1 cm did not see it in three of four seeds in
+  # the sim, and landed with it on the table. From 0.5 m it is 49 deg down.
+  search2_x: {default: 0.5 m, unit: m, description: The second pose to look from (x).}
   search2_z: {default: 1.7 m, unit: m, min: 0.8 m, max: 3 m, description: The second pose to look from (z).}
   carry_x: {default: 1.4 m, unit: m, description: Where to climb to with a package (x).}
   carry_height: {default: 2.1 m, unit: m, min: 0.8 m, max: 3 m, description: Height to climb to with a package (the shelf's slot markers are in view from there).}
@@ -197,7 +201,15 @@ states:
   pre_place:
     description: Servo to the pre-place pose in front of the package's slot.
     behavior: visual_servo
-    with: {target: destination, x: -0.9 m, z: 0.3 m, tolerance: 5 cm, lost_after: 4 s}
+    # x -0.8 m, z 0.4 m (was -0.9 m, 0.3 m): from the carry pose the straight reference to
+    # the bottom slot's pre-place pose ran the landing gear's rear foot over the table's end
+    # (the foot passed the corner at -0.6 to +0.3 cm in the sim, seeds 0-4: a vehicle that
+    # tracked it closely was caught there); this clears it by 8 cm, and the placing then comes down
+    # 8.5 cm onto the board, so the package's lowest corner passes a board's front edge
+    # 5.5 cm above its top (measured on seeds 0-2 and 15; from 0.3 m it passed 1.5-2 cm above
+    # with the old flight gains, which pitched the vehicle nose-up there, and 0.2-0.8 cm below,
+    # once 3 cm, caught on the edge, when the vehicle tracked the reference closely).
+    with: {target: destination, x: -0.8 m, z: 0.4 m, tolerance: 5 cm, lost_after: 4 s}
     transitions:
       - outcome: reached
         to: place
@@ -217,6 +229,10 @@ states:
   place:
     description: Put the package on its slot and release it.
     behavior: place
+    # lost_after 2.5 s (the behavior's default 1.5 s): on the 2 s approach the slot's label
+    # hides behind the carried package's marker for 0.82 s on average and up to 1.5 s
+    # (61 placements in the sim, seeds 0-19), so 1.5 s sent a good placing back to pre_place.
+    with: {lost_after: 2.5 s}
     transitions:
       - outcome: placed
         to: reaching_post_place_waypoint

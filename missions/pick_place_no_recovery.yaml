@@ -18,7 +18,8 @@ params:
   height: {default: 1.3 m, unit: m, min: 0.8 m, max: 3 m, description: Take-off and search height.}
   home_x: {default: 0 m, unit: m, description: Where the vehicle lands at the end (x).}
   search_x: {default: 0 m, unit: m, description: Where the vehicle looks for packages (x).}
-  search2_x: {default: 0.6 m, unit: m, description: The second pose to look from (x).}
+  # The same poses as missions/pick_place.yaml (its comments say why they are where they are).
+  search2_x: {default: 0.5 m, unit: m, description: The second pose to look from (x).}
   search2_z: {default: 1.7 m, unit: m, min: 0.8 m, max: 3 m, description: The second pose to look from (z).}
   carry_x: {default: 1.4 m, unit: m, description: Where to climb to with a package (x).}
   carry_height: {default: 2.1 m, unit: m, min: 0.8 m, max: 3 m, description: Height to climb to with a package (the shelf's slot markers are in view from there).}
@@ -179,7 +180,7 @@ states:
   pre_place:
     description: Servo to the pre-place pose in front of the package's slot.
     behavior: visual_servo
-    with: {target: destination, x: -0.9 m, z: 0.3 m, tolerance: 5 cm, lost_after: 4 s}
+    with: {target: destination, x: -0.8 m, z: 0.4 m, tolerance: 5 cm, lost_after: 4 s}
     transitions:
       - outcome: reached
         to: place
@@ -199,6 +200,7 @@ states:
   place:
     description: Put the package on its slot and release it.
     behavior: place
+    with: {lost_after: 2.5 s}
     transitions:
       - outcome: placed
         to: reaching_post_place_waypoint

@@ -1,6 +1,7 @@
 """The acceleration-based controller against the paper's equations (section III-A, eq. 1-6, 10):
-the eq. 2 round trip, saturation of feedback, tilt, thrust and yaw rate, and closed-loop
-tracking in a double-integrator simulation written here."""
+the eq. 2 round trip, saturation of feedback, tilt, thrust and yaw rate, closed-loop tracking
+in a double-integrator simulation written here, and the feed-forward through the autopilot's
+second-order attitude response."""
 
 from __future__ import annotations
 
@@ -13,10 +14,12 @@ import pytest
 
 from missionlang.control.acceleration import (
     AccelerationController,
+    AttitudeResponse,
     Controller,
     RPYTCommand,
     TrackingReference,
     VehicleState,
+    attitude_feedforward,
     rotation_zyx,
     rpyt_from_acceleration,
     wrap_angle_rad,
@@ -313,3 +316,66 @@ def test_feed_forward_tracks_a_rest_to_rest_reference_closely() -> None:
     p, _, _, _, errors = _simulate(AccelerationController(), reference_at, 12.0, kt_true=0.2)
     assert max(float(np.max(np.abs(e))) for e in errors) < 5e-3
     assert np.max(np.abs(p - traj.goal)) < 5e-3
+
+
+# ---- feed-forward through the attitude's response ------------------------------------------------
+
+def test_attitude_feedforward_without_jerk_or_snap_is_the_acceleration() -> None:
+    a = (0.3, -0.2, 0.5)
+    assert attitude_feedforward(a, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.7,
+                                AttitudeResponse()) == pytest.approx(a, abs=1e-15)
+
+
+def test_attitude_feedforward_is_the_inverse_response_per_heading_axis() -> None:
+    """Forward through pitch (K_d 7.0), left through roll (K_d 8.17), both K_p 16 (aa §6.9);
+    z untouched (the thrust acts at once)."""
+    r = AttitudeResponse()
+    j, s = (1.0, 2.0, 3.0), (4.0, 5.0, 6.0)
+    ff = attitude_feedforward((0.0, 0.0, 0.1), j, s, 0.0, r)
+    assert ff == pytest.approx((7.0 / 16 * 1.0 + 4.0 / 16, 8.17 / 16 * 2.0 + 5.0 / 16, 0.1))
+    # heading +y: world x is the vehicle's right, so it goes through roll
+    ff = attitude_feedforward((0.0, 0.0, 0.0), j, s, math.pi / 2, r)
+    assert ff == pytest.approx((8.17 / 16 * 1.0 + 4.0 / 16, 7.0 / 16 * 2.0 + 5.0 / 16, 0.0))
+
+
+def test_attitude_feedforward_limits_the_lead_but_not_the_acceleration() -> None:
+    ff = attitude_feedforward((1.0, 0.0, 0.0), (30.0, 40.0, 0.0), (0.0, 0.0, 0.0), 0.3,
+                              AttitudeResponse(), max_lead_m_s2=2.0)
+    lead = (ff[0] - 1.0, ff[1])
+    assert math.hypot(*lead) == pytest.approx(2.0)
+
+
+def test_attitude_feedforward_cancels_the_attitude_lag() -> None:
+    """A degree-9 move flown through the second-order attitude response (in acceleration
+    units, small angles): with the feed-forward the acceleration follows the reference's within
+    0.1 % of its peak; commanding the bare reference acceleration, it is off by about its peak
+    (the response lags the command by 2 zeta / omega_n, 0.44 s)."""
+    r = AttitudeResponse()
+    traj = rest_to_rest([0.0, 0.0, 0.0], [1.0, -0.5, 0.0], 3.0)
+    dt, steps = 1e-3, 4000
+
+    def worst(lead: bool) -> float:
+        x, xd = np.zeros(2), np.zeros(2)  # the acceleration (tilt) per axis and its rate
+        err = 0.0
+        for k in range(steps):
+            t = k * dt
+            a = traj.sample(t)[2]
+            cmd = (attitude_feedforward(tuple(a), tuple(traj.jerk(t)), tuple(traj.snap(t)),
+                                        0.0, r) if lead else tuple(a))
+            kp = np.array([r.kp_pitch_per_s2, r.kp_roll_per_s2])
+            kd = np.array([r.kd_pitch_per_s, r.kd_roll_per_s])
+            xd = xd + (kp * (np.array(cmd[:2]) - x) - kd * xd) * dt
+            x = x + xd * dt
+            err = max(err, float(np.max(np.abs(x - traj.sample(t + dt)[2][:2]))))
+        return err
+
+    peak = float(np.max(np.abs([traj.sample(k * 0.01)[2] for k in range(300)])))
+    assert worst(lead=True) < 0.01 * peak
+    assert worst(lead=False) > 0.1 * peak
+
+
+@pytest.mark.parametrize("kwargs", [{"kp_pitch_per_s2": 0.0}, {"kd_roll_per_s": -1.0},
+                                    {"delay_s": -0.01}, {"kp_roll_per_s2": math.nan}])
+def test_invalid_attitude_response_is_refused(kwargs: dict[str, float]) -> None:
+    with pytest.raises(ValueError, match=next(iter(kwargs))):
+        AttitudeResponse(**kwargs)

@@ -23,7 +23,7 @@ from missionlang.testing import assert_behavior_conforms
 from missionlang_behaviors.arm import FOLD_RAD, RIGHT_ANGLE_RAD, Arm
 from missionlang_behaviors.goto import Goto
 from missionlang_behaviors.hover import Hover
-from missionlang_behaviors.land import Land
+from missionlang_behaviors.land import Descent, Land
 from missionlang_behaviors.takeoff import Takeoff
 from missionlang_behaviors.waypoints import Waypoints
 
@@ -167,6 +167,23 @@ def test_land_descends_disarms_and_ends_on_the_ground(hover_world: Path) -> None
     assert min(t["velocity.z"] for t in run.ticks) > -0.6
 
 
+@pytest.mark.parametrize("t", [-0.5, 0.0, 0.4, 1.0, 3.0])
+def test_the_descents_derivatives_are_those_of_its_samples(t: float) -> None:
+    """Descent.derivative(t, 1-4) (the feed-forward's jerk and snap) against central
+    differences of sample(); x, y and yaw stay still."""
+    descent = Descent((0.2, 0.0, 1.5), 0.3, 0.4, 1.0)
+    h = 1e-5 if t > 0.0 else 0.0  # t is clamped to 0 before the start: one-sided there
+    lo, hi = max(t - h, 0.0), t + h
+    for order in (2, 3, 4):
+        below = descent.sample(lo)[1] if order == 2 else descent.derivative(lo, order - 1)
+        above = descent.sample(hi)[1] if order == 2 else descent.derivative(hi, order - 1)
+        expected = (above - below) / (hi - lo) if hi > lo else descent.derivative(0.0, order)
+        assert list(descent.derivative(t, order)) == pytest.approx(list(expected), rel=1e-4,
+                                                                  abs=1e-9)
+        assert list(descent.derivative(t, order)[[0, 1, 3]]) == [0.0, 0.0, 0.0]
+    assert list(descent.derivative(t, 1)) == pytest.approx(list(descent.sample(t)[1]))
+
+
 def test_land_hands_over_to_the_pilot(hover_world: Path) -> None:
     run = Flown("land", {}, hover_world, 5.0,
                 before=lambda adapter: adapter.vehicle.set_sdk_mode(False))
@@ -188,6 +205,16 @@ def test_goto_reaches_the_target_with_either_controller(hover_world: Path,
     assert run.outcome == "reached"
     assert math.dist(run.at(), (0.5, 1.8)) <= 0.08
     assert "rpyt" in run.commands and "position_setpoint" not in run.commands
+
+
+def test_goto_tracks_its_reference_closely(hover_world: Path) -> None:
+    """The feed-forward through the attitude's lag and the drag: a 1.1 m move (4 s) stays
+    within 3 cm of its reference (it lagged by 4-6 cm with the earlier 0.4 s lead of the
+    reference acceleration and the softer gains)."""
+    run = Flown("goto", {"x": "-1.1 m"}, hover_world, 20.0)
+    assert run.outcome == "reached"
+    assert max(abs(t["flight.error.x"]) for t in run.ticks if "flight.error.x" in t) < 0.03
+    assert max(abs(t["flight.error.z"]) for t in run.ticks if "flight.error.z" in t) < 0.02
 
 
 def test_goto_fails_when_the_vehicle_strays_from_the_reference(hover_world: Path) -> None:

@@ -108,6 +108,23 @@ def test_servo_reference_moves_its_goal_and_pokes_smoothly() -> None:
     assert ref.sample(2.51)[1][2] == pytest.approx(0.0, abs=1e-3)
 
 
+@pytest.mark.parametrize("t", [0.3, 1.0, 1.7, 2.6, 3.3, 4.9])
+def test_servo_reference_derivatives_match_differences_of_its_samples(t: float) -> None:
+    """derivative(t, 1-4) (the feed-forward's jerk and snap) against central differences of
+    sample(), over the approach and the poke."""
+    poke = Poke((0.6, 0.0, -0.8), 0.07, 0.4, delay_s=0.5)
+    ref = ServoReference([0.0, 0.0, 1.0, 0.0], [0.5, 0.0, 1.2, 0.3], 2.0, poke)
+    h = 1e-4
+    lower = [ref.sample(t - h)[1], ref.sample(t - h)[2], ref.derivative(t - h, 3)]
+    upper = [ref.sample(t + h)[1], ref.sample(t + h)[2], ref.derivative(t + h, 3)]
+    for order in (2, 3, 4):
+        finite = (upper[order - 2] - lower[order - 2]) / (2 * h)
+        assert ref.derivative(t, order) == pytest.approx(finite, rel=1e-5, abs=1e-5)
+    assert list(ref.derivative(t, 1)) == pytest.approx(list(ref.sample(t)[1]), abs=1e-12)
+    with pytest.raises(ValueError, match="order"):
+        ref.derivative(t, 5)
+
+
 def test_the_end_effector_from_the_joints_matches_the_sim(picked: Run) -> None:
     adapter = picked.adapter
     signals = picked.ticks[-1][2]

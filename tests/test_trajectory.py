@@ -1,6 +1,6 @@
 """The degree-9 rest-to-rest reference (paper section III-C 1, aa §6.6): the closed form against
 the polynomial's coefficients, a 10×10 boundary-value solve and finite differences; boundary
-conditions, clamping of t, and the duration rule."""
+conditions, clamping of t, the duration rule, and jerk_and_snap (exact, or by differences)."""
 
 from __future__ import annotations
 
@@ -12,10 +12,12 @@ from numpy.polynomial import Polynomial
 
 from missionlang.control.config import TrajectoryConfig
 from missionlang.control.trajectory import (
+    DIFFERENCE_STEP_S,
     PEAK_SPEED_RATIO,
     ReferenceTrajectory,
     RestToRest,
     duration_for,
+    jerk_and_snap,
     profile,
     rest_to_rest,
 )
@@ -232,3 +234,38 @@ def test_invalid_duration_settings_are_refused(args: tuple[float, float, float],
                                                message: str) -> None:
     with pytest.raises(ValueError, match=message):
         duration_for(*args)
+
+
+# ---- jerk and snap for the controller's feed-forward ---------------------------------------------
+
+class _SampleOnly:
+    """A reference that only samples p, v, a (as the behaviors' own references may)."""
+
+    def __init__(self, ref: RestToRest) -> None:
+        self._ref = ref
+        self.duration_s = ref.duration_s
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._ref.sample(t)
+
+
+def test_jerk_and_snap_are_the_references_own_when_it_has_them() -> None:
+    ref = rest_to_rest([0.0, 1.0, 2.0], [1.0, -1.0, 2.5], 3.0)
+    for t in (-0.5, 0.4, 1.5, 2.9, 4.0):
+        jerk, snap = jerk_and_snap(ref, t)
+        np.testing.assert_array_equal(jerk, ref.jerk(t))
+        np.testing.assert_array_equal(snap, ref.snap(t))
+
+
+def test_jerk_and_snap_fall_back_on_central_differences() -> None:
+    """Within 0.3 % of the peak jerk and 4 % of the peak snap on a 2 s reference (the shortest
+    the missions fly) with the default step, a 50 Hz tick, over and beyond the reference."""
+    assert DIFFERENCE_STEP_S == 0.02
+    ref = rest_to_rest([0.0, 0.0, 0.0], [0.43, 0.0, -0.2], 2.0)
+    times = np.linspace(-0.1, 2.1, 221)
+    peak_jerk = max(float(np.max(np.abs(ref.jerk(t)))) for t in times)
+    peak_snap = max(float(np.max(np.abs(ref.snap(t)))) for t in times)
+    for t in times:
+        jerk, snap = jerk_and_snap(_SampleOnly(ref), float(t))
+        assert np.max(np.abs(jerk - ref.jerk(t))) <= 0.003 * peak_jerk
+        assert np.max(np.abs(snap - ref.snap(t))) <= 0.04 * peak_snap

@@ -15,6 +15,11 @@ Conventions, fixed here for the whole control layer:
   down; taken literally they contradict each other (and gravity). We use the physical
   convention, so u_t = ‖a_d − g‖ (eq. 3) and the thrust direction is (a_d − g) / u_t.
 
+:func:`attitude_feedforward` turns a reference's acceleration, jerk and snap into the
+acceleration to command so that an autopilot whose attitude lags the command
+(:class:`AttitudeResponse`, the second-order response the MPC models) still produces the
+reference's acceleration; the controller itself stays eq. 1-6.
+
 The per-call path is pure Python (``math``, no numpy): for 3-vectors numpy's per-call overhead
 dominates (benchmarks/bench_control.py measures both). Imports only the standard library and
 :mod:`missionlang.control.config`; must not import numpy, the estimators, the interpreter,
@@ -32,11 +37,13 @@ from missionlang.control.config import GRAVITY_M_S2, AccelerationControllerConfi
 
 __all__ = [
     "AccelerationController",
+    "AttitudeResponse",
     "Controller",
     "RPYTCommand",
     "TrackingReference",
     "Vec3",
     "VehicleState",
+    "attitude_feedforward",
     "rotation_zyx",
     "rpyt_from_acceleration",
     "wrap_angle_rad",
@@ -90,6 +97,59 @@ def rpyt_from_acceleration(a_d: Iterable[float], yaw: float) -> tuple[float, flo
     # Clamped because rounding can push |sin| a few ulp past 1 for a horizontal thrust.
     sin_roll = max(-1.0, min(1.0, (ax * sy - ay * cy) / thrust))
     return math.asin(sin_roll), math.atan2(ax * cy + ay * sy, fz), thrust
+
+
+@dataclass(frozen=True)
+class AttitudeResponse:
+    """How the autopilot's roll and pitch follow their commands: after ``delay_s``, each axis
+    is the second-order response ξ̈ = K_p (ξ_d − ξ) − K_d ξ̇ (docs/vehicle.md, the sim's
+    autopilot). The gains are the original's quad-MPC model (aa §6.9, ``QuadModelParams`` of
+    :mod:`missionlang.control.mpc_model`: K_p 16 /s² for both, K_d 8.17 /s roll, 7.0 /s
+    pitch, i.e. ω_n 4 rad/s with ζ 1.02 and 0.875); the delay is the sim's command delay
+    (20 ms, aa §9.3 ``delay_send_time`` 0.02)."""
+
+    kp_roll_per_s2: float = 16.0
+    kd_roll_per_s: float = 8.17
+    kp_pitch_per_s2: float = 16.0
+    kd_pitch_per_s: float = 7.0
+    delay_s: float = 0.02
+
+    def __post_init__(self) -> None:
+        for name in ("kp_roll_per_s2", "kd_roll_per_s", "kp_pitch_per_s2", "kd_pitch_per_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be positive and finite, got {value!r}")
+        if not (math.isfinite(self.delay_s) and self.delay_s >= 0.0):
+            raise ValueError(f"delay_s must be non-negative and finite, got {self.delay_s!r}")
+
+
+def attitude_feedforward(acceleration: Vec3, jerk: Vec3, snap: Vec3, yaw_rad: float,
+                         response: AttitudeResponse, max_lead_m_s2: float = math.inf) -> Vec3:
+    """The acceleration to command (m/s², world frame) for the reference's ``acceleration``,
+    ``jerk`` and ``snap`` at one instant, so that the attitude, lagging its command by
+    ``response``'s second-order dynamics, tilts the thrust as the reference needs.
+
+    Horizontally the vehicle's acceleration follows its tilt (a ≈ g θ for small angles), so
+    it follows the commanded acceleration through the same response: the command inverts it,
+    a_cmd = a + (K_d / K_p) ȧ + ä / K_p, per heading axis (forward through pitch, left
+    through roll, at yaw ``yaw_rad``). The vertical acceleration is the thrust's, which acts
+    at once: ``acceleration[2]`` unchanged. The lead (the jerk and snap terms) is limited to
+    the norm ``max_lead_m_s2``: a reference much faster than the attitude's ω_n would ask for
+    tilts the autopilot cannot follow. The command delay is not in here: sample the
+    reference ``response.delay_s`` (and half a control tick) ahead."""
+    ax, ay, az = acceleration
+    jx, jy, _ = jerk
+    sx, sy, _ = snap
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    r = response
+    # Heading frame: forward (pitch) and left (roll) parts of the lead.
+    fwd = (r.kd_pitch_per_s * (jx * c + jy * s) + (sx * c + sy * s)) / r.kp_pitch_per_s2
+    left = (r.kd_roll_per_s * (-jx * s + jy * c) + (-sx * s + sy * c)) / r.kp_roll_per_s2
+    norm = math.hypot(fwd, left)
+    if norm > max_lead_m_s2:
+        fwd *= max_lead_m_s2 / norm
+        left *= max_lead_m_s2 / norm
+    return (ax + fwd * c - left * s, ay + fwd * s + left * c, az)
 
 
 # The per-tick records are plain (mutable) slotted dataclasses: one of each is built every
