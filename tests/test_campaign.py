@@ -183,7 +183,18 @@ def test_summary_pools_trials_and_the_json_has_the_required_keys(tmp_path: Path)
     assert doc["intervals"]["pick_success_rate"] == list(wilson(3, 4))
     assert len(doc["per_trial"]) == 2
     json.dumps(doc, allow_nan=False)  # no NaN leaks into the JSON
+    assert doc["counts"]["chance_faults"] == {}
+    # the world's chance faults are summed over the trials and stated under the table
+    records[0]["chance_faults"] = {"attach_attempts": 3, "attach_failures": 1,
+                                   "frames_dropped": 2, "marker_dropouts": 0}
+    records[1]["chance_faults"] = {"attach_attempts": 4, "attach_failures": 0,
+                                   "frames_dropped": 1, "marker_dropouts": 5}
+    s = result["summary"] = summarize(records)
+    assert s["chance_faults"] == {"attach_attempts": 7, "attach_failures": 1,
+                                  "frames_dropped": 3, "marker_dropouts": 5}
     text = markdown(result, result)
+    assert ("Chance faults the world injected in pick_place.yaml: attach failed 1 of 7 "
+            "attempts, camera frames dropped 3, marker drop-outs (1 s each) 5.") in text
     assert "| Pick success rate | 75.0 % (3/4)" in text and "91/101" in text
     assert "+0.0 pp" in text and "## Trials of pick_place.yaml" in text
     written = write_report(tmp_path / "r", result, result)
@@ -340,6 +351,7 @@ def test_campaign_command_writes_the_report_and_compares(pick_files: tuple[Path,
     assert doc["difference"]["end_to_end_success_rate"]["difference"] == 0.0
     assert doc["difference"]["end_to_end_paired"]["only_mission"] == 0
     assert doc["metric_config"]["pick_start"] == "pre_pick"
+    assert set(doc["per_trial"][0]["chance_faults"]) >= {"attach_attempts", "attach_failures"}
     assert "| 2 | 5 |" in (out / "report.md").read_text(encoding="utf-8")
     # the state names are options
     res = invoke("campaign", str(hover), "--trials", "1", "--set", "hover_time=0.5 s",

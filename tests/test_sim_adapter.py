@@ -346,6 +346,9 @@ def test_attach_failure_probability_one_never_attaches(tmp_path: Path) -> None:
                          6.0: {"position_setpoint": [package.x_m, 0.0, press_z]}})
     assert obs[-1]["gripper.engaged"] is True  # the switch is closed on the plate...
     assert a.gripper.attach_attempts >= 1 and not a.gripper.attached  # ...but it failed
+    faults = a.chance_faults()  # what a campaign reports of it
+    assert faults["attach_failures"] == faults["attach_attempts"] == a.gripper.attach_attempts
+    assert faults["frames_dropped"] >= 0 and "adhesion_attempts" not in faults
 
 
 def test_same_seed_gives_identical_observations_with_the_arm() -> None:

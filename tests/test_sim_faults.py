@@ -216,6 +216,12 @@ def test_world_marker_loss_and_frame_drops_are_drawn_from_the_seed(tmp_path: Pat
     ages = [max((d["age"] for d in o["camera.detections"]), default=0.0)
             for o in _fly(SimAdapter(seed=4, world=world), 10.0)]
     assert max(ages) >= 0.2 - 1e-9  # a dropped frame leaves the last one, older
+    # counted for a campaign's report: 10 s at 10 frames a second, about 20 % dropped
+    counted = SimAdapter(seed=4, world=world)
+    _fly(counted, 10.0)
+    faults = counted.chance_faults()
+    assert 8 <= faults["frames_dropped"] <= 35 and faults["marker_dropouts"] >= 1
+    assert SimAdapter(seed=4, world=CALM).chance_faults()["frames_dropped"] == 0
 
 
 def test_steady_wind_blows_a_free_vehicle_away(tmp_path: Path) -> None:

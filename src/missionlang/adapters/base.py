@@ -129,6 +129,12 @@ class Adapter(ABC):
                     f"adapter '{self.name}' cannot inject the fault '{fault.kind}'",
                     f"faults it supports: {supported}; the sim adapter supports all")
 
+    def chance_faults(self) -> Mapping[str, int]:
+        """What the world's own probabilities have injected so far, by name (counts; the
+        scheduled faults are the runner's record). A campaign reports them beside its rates,
+        so a reader sees the faults the recovery met. Empty for a platform without any."""
+        return {}
+
     def poll_events(self, t: float) -> Sequence[str]:
         """Events the platform raises at ``t`` (delivered to the mission with the others)."""
         return ()

@@ -403,6 +403,8 @@ class SimAdapter(Adapter):
         self._lost_until: dict[int, float] = {}  # marker id -> end of a random loss
         p = w.faults.marker_loss_probability
         self._loss_per_frame = 1.0 - (1.0 - p) ** (1.0 / cc.rate_hz) if p < 1.0 else 1.0
+        self._frames_dropped = 0
+        self._marker_dropouts = 0
         self._external_n = (0.0, 0.0)
         self._last_estimate: npt.NDArray[np.float64] = np.zeros(3)
 
@@ -516,6 +518,18 @@ class SimAdapter(Adapter):
             if fault.until_s is not None:
                 bisect.insort(self._fault_ends, (self._step_of(fault.until_s), index))
         self._next_change = self._next_fault_step()
+
+    def chance_faults(self) -> Mapping[str, int]:
+        """The world's chance faults of this run: attach attempts and the failed ones, adhesion
+        attempts and failures, camera frames dropped, marker drop-outs started."""
+        counts = {"attach_attempts": self.gripper.attach_attempts,
+                  "attach_failures": self.gripper.attach_failures,
+                  "frames_dropped": self._frames_dropped,
+                  "marker_dropouts": self._marker_dropouts}
+        if self.adhesive is not None:
+            counts["adhesion_attempts"] = self.adhesive.attempts
+            counts["adhesion_failures"] = self.adhesive.failures
+        return counts
 
     def close(self) -> None:
         self._closed = True
@@ -763,6 +777,7 @@ class SimAdapter(Adapter):
         # so a seed gives the same drop-outs whatever the mission does with them.
         rng = self._camera_rng
         dropped = rng.random() < self.world_model.faults.frame_drop_probability
+        self._frames_dropped += dropped
         if dropped or self._any_active("frame_drop"):
             return self._detections
         self._frame_t = t
@@ -781,6 +796,7 @@ class SimAdapter(Adapter):
             if until is None or t >= until:
                 if rng.random() < self._loss_per_frame:
                     self._lost_until[d.marker_id] = until = t + _MARKER_LOSS_S
+                    self._marker_dropouts += 1
             if lost_all or d.marker_id in lost or (until is not None and t < until):
                 continue
             t_w_k = pose @ d.transform_c_k

@@ -95,7 +95,7 @@ def _one(result: Mapping[str, Any]) -> dict[str, Any]:
         "counts": {"packages_attempted": s["pick"]["n"], "packages_picked": s["pick"]["k"],
                    "end_to_end_successes": s["end_to_end"]["k"], "retries": s["retries"],
                    "pick_times": s["pick_time_s"]["n"], "outcomes": s["outcomes"],
-                   "trial_errors": s["errors"]},
+                   "trial_errors": s["errors"], "chance_faults": s.get("chance_faults", {})},
         "mae_velocity_m_s": s["mae_velocity_m_s"],
         "mae_norm_m": s["mae_norm_m"],
         "mae_source": s["mae_source"],
@@ -231,6 +231,23 @@ def _diff_rows(a: Mapping[str, Any], b: Mapping[str, Any]) -> list[str]:
     return cells
 
 
+def _chance_text(counts: Mapping[str, int]) -> str:
+    """``attach failed 31 of 340 attempts, ...`` from an adapter's chance-fault counts."""
+    parts = []
+    for what, tried, failed in (("attach", "attach_attempts", "attach_failures"),
+                                ("adhesion", "adhesion_attempts", "adhesion_failures")):
+        if counts.get(tried):
+            parts.append(f"{what} failed {counts.get(failed, 0)} of {counts[tried]} attempts")
+    for key, label in (("frames_dropped", "camera frames dropped"),
+                       ("marker_dropouts", "marker drop-outs (1 s each)")):
+        if key in counts:
+            parts.append(f"{label} {counts[key]}")
+    known = {"attach_attempts", "attach_failures", "adhesion_attempts", "adhesion_failures",
+             "frames_dropped", "marker_dropouts"}
+    parts += [f"{k} {v}" for k, v in sorted(counts.items()) if k not in known]
+    return ", ".join(parts)
+
+
 def _name(result: Mapping[str, Any]) -> str:
     return Path(result["mission"]).name
 
@@ -311,6 +328,9 @@ def markdown(result: Mapping[str, Any], compare: Mapping[str, Any] | None = None
         outcomes = ", ".join(f"{k} {v}" for k, v in res["summary"]["outcomes"].items())
         lines.append(f"Outcomes of {_name(res)}: {outcomes or 'none'}; retries "
                      f"{res['summary']['retries']}.")
+        chance = _chance_text(res["summary"].get("chance_faults") or {})
+        if chance:
+            lines.append(f"Chance faults the world injected in {_name(res)}: {chance}.")
         lines.append("")
     for res in (result, compare):
         if res is None or not res.get("coverage"):

@@ -87,6 +87,9 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
              if p["time_s"] is not None]
     attempts = sum(p["attempts"] for r in records for p in r["metrics"]["picks"])
     sources = Counter(r["metrics"]["tracking"]["source"] for r in records)
+    chance: Counter[str] = Counter()
+    for r in records:
+        chance.update(r.get("chance_faults") or {})
     pick = _rate(picked, attempted)
     end = _rate(e2e, len(records))
     return {
@@ -103,4 +106,5 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "mae_source": "+".join(sorted(sources)) if sources else "none",
         "outcomes": dict(sorted(Counter(r["outcome"] for r in records).items())),
         "errors": sum(1 for r in records if r.get("error")),
+        "chance_faults": dict(sorted(chance.items())),
     }

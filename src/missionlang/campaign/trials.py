@@ -192,6 +192,7 @@ def _trial(spec: TrialSpec) -> dict[str, Any]:
             "reason": summary.reason, "sim_time_s": summary.sim_time_s,
             "ticks": summary.ticks, "faults": len(summary.faults), "error": None,
             "metrics": metrics.to_json(),
+            "chance_faults": dict(adapter.chance_faults()),
             "fired": [str(t.get("transition", "")) for t in summary.transitions]}
 
 
