@@ -76,15 +76,38 @@ def test_github_format(runner: CliRunner, tmp_path: Path) -> None:
     assert lines[0].startswith(f"::error file={bad},line=6,col=15,title=ML301::unknown behavior")
 
 
-def test_usage_errors_exit_2(runner: CliRunner, tmp_path: Path) -> None:
-    assert runner.invoke(app, ["validate", str(tmp_path / "nope.yaml")]).exit_code == 2
-    assert runner.invoke(app, ["validate"]).exit_code == 2
-    assert runner.invoke(app, ["validate", "--format", "xml", "x"]).exit_code == 2
+def test_usage_errors_exit_1_with_the_problem_named(runner: CliRunner, tmp_path: Path) -> None:
     (tmp_path / "m.yaml").write_text("x: 1\n")
-    assert runner.invoke(app, ["validate", "--set", "novalue", str(tmp_path)]).exit_code == 2
     empty = tmp_path / "empty_dir"
     empty.mkdir()
-    assert runner.invoke(app, ["validate", str(empty)]).exit_code == 2
+    for args, message in [
+        (["validate", str(tmp_path / "nope.yaml")], "no such file or folder"),
+        (["validate"], "Missing argument"),
+        (["validate", "--format", "xml", "x"], "'xml' is not one of"),
+        (["validate", "--set", "novalue", str(tmp_path)], "expected NAME=VALUE"),
+        (["validate", str(empty)], "no .yaml files found"),
+        (["run", str(Path(__file__).resolve().parent.parent / "missions/pick_place.yaml"),
+          "--world", "nope.yaml"], "no such file: nope.yaml"),
+        (["nosuch"], "No such command 'nosuch'"),
+        (["run", "--no-such-option", "x.yaml"], "No such option"),
+    ]:
+        result = runner.invoke(app, args)
+        assert result.exit_code == 1, (args, result.output)
+        assert message in result.output and "Traceback" not in result.output
+        assert "--help' for help" in result.output  # the hint
+
+
+def test_the_installed_command_exits_1_on_a_usage_error_and_2_for_bare_help(
+        tmp_path: Path) -> None:
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([sys.executable, "-m", "missionlang", *args], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=60)
+
+    bad = run("run", "nope.yaml")
+    assert bad.returncode == 1 and "no such file: nope.yaml" in bad.stderr
+    assert "Traceback" not in bad.stderr
+    bare = run()  # no arguments: the help, with click's own code for it
+    assert bare.returncode == 2 and "Usage: " in bare.stdout and "Commands" in bare.stdout
 
 
 def test_folders_are_searched_recursively(runner: CliRunner, tmp_path: Path,

@@ -89,23 +89,23 @@ def test_bad_set_is_reported_like_validate(runner: CliRunner, in_repo: Path) -> 
     assert "--set: ML305: --set setle=1s: the mission has no param 'setle'" in result.stdout
 
 
-@pytest.mark.parametrize("args, code, text", [
-    (["run", "missions/nope.yaml"], 2, "no such file: missions/nope.yaml"),
-    (["run", PREFLIGHT, "--adapter", "kinematc"], 2, "did you mean 'kinematic'?"),
-    (["run", PREFLIGHT, "--until", "2 parsec"], 2, "unknown unit 'parsec'"),
-    (["run", PREFLIGHT, "--until", "3 m"], 2, "expected a duration"),
-    (["run", PREFLIGHT, "--until", "-3 s"], 2, "zero or more"),
-    (["run", PREFLIGHT, "--telemetry-rate", "fast"], 2, "is not a rate"),
-    (["run", PREFLIGHT, "--events", "nope.yaml"], 2, "no such file: nope.yaml"),
-    (["run", PREFLIGHT, "--world", "nope.yaml"], 2, "no such file: nope.yaml"),
-    (["run", PREFLIGHT, "--log", "no/such/dir/run.jsonl"], 2, "no such folder"),
-    (["run", PREFLIGHT, "--adapter", "replay"], 1, "--world RUN.jsonl"),
-    (["run", PREFLIGHT, "--seed", "x"], 2, "'x' is not a valid int"),
+@pytest.mark.parametrize("args, text", [
+    (["run", "missions/nope.yaml"], "no such file: missions/nope.yaml"),
+    (["run", PREFLIGHT, "--adapter", "kinematc"], "did you mean 'kinematic'?"),
+    (["run", PREFLIGHT, "--until", "2 parsec"], "unknown unit 'parsec'"),
+    (["run", PREFLIGHT, "--until", "3 m"], "expected a duration"),
+    (["run", PREFLIGHT, "--until", "-3 s"], "zero or more"),
+    (["run", PREFLIGHT, "--telemetry-rate", "fast"], "is not a rate"),
+    (["run", PREFLIGHT, "--events", "nope.yaml"], "no such file: nope.yaml"),
+    (["run", PREFLIGHT, "--world", "nope.yaml"], "no such file: nope.yaml"),
+    (["run", PREFLIGHT, "--log", "no/such/dir/run.jsonl"], "no such folder"),
+    (["run", PREFLIGHT, "--adapter", "replay"], "--world RUN.jsonl"),
+    (["run", PREFLIGHT, "--seed", "x"], "'x' is not a valid int"),
 ])
 def test_bad_input_is_a_message_not_a_traceback(runner: CliRunner, in_repo: Path,
-                                                args: list[str], code: int, text: str) -> None:
+                                                args: list[str], text: str) -> None:
     result = runner.invoke(app, args)
-    assert result.exit_code == code, result.output
+    assert result.exit_code == 1, result.output  # bad input, on the command line or in a file
     assert text in " ".join(result.output.replace("│", " ").split())
     assert "Traceback" not in result.output
     assert result.exception is None or isinstance(result.exception, SystemExit)

@@ -125,7 +125,7 @@ def test_cli_formats_and_exit_codes(tmp_path: Path, runner: CliRunner) -> None:
     result = runner.invoke(app, ["test", "--format", "junit", "-o", str(out), good, str(bad)])
     suite = ET.fromstring(out.read_text())
     assert suite.get("tests") == "2" and suite.get("failures") == "1"
-    assert runner.invoke(app, ["test", str(tmp_path / "nope.yaml")]).exit_code == 2
+    assert runner.invoke(app, ["test", str(tmp_path / "nope.yaml")]).exit_code == 1
 
 
 def test_cli_reports_a_bad_scenario_with_its_position(tmp_path: Path,

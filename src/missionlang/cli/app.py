@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
+from typer.core import TyperGroup
 
 from missionlang import __version__
 from missionlang.cli import (  # one module per command
@@ -18,7 +19,42 @@ from missionlang.cli import (  # one module per command
     validate_cmd,
 )
 
+USAGE_ERROR = 1  # bad input on the command line is bad input like any other: exit 1
+
+
+# typer may raise the exceptions of its own vendored copy of click (0.28 does), not click's:
+# the usage error class is found as the base of typer.BadParameter, which holds either way.
+_UsageError: type[Exception] = next(c for c in typer.BadParameter.__mro__
+                                    if c.__name__ == "UsageError")
+
+
+class _Group(TyperGroup):
+    """The command group: a usage error (an unknown option, a missing file, a bad value) exits
+    1, as a problem in a mission file does, instead of click's 2. Asking for help with no
+    arguments is not an error and keeps click's own code."""
+
+    def make_context(self, info_name: str | None, args: list[str], parent: Any = None,
+                     **extra: Any) -> Any:
+        try:
+            return super().make_context(info_name, args, parent, **extra)
+        except _UsageError as exc:
+            raise _as_bad_input(exc) from None
+
+    def invoke(self, ctx: Any) -> Any:
+        try:
+            return super().invoke(ctx)
+        except _UsageError as exc:
+            raise _as_bad_input(exc) from None
+
+
+def _as_bad_input(exc: Exception) -> Exception:
+    if type(exc).__name__ != "NoArgsIsHelpError":
+        exc.exit_code = USAGE_ERROR  # type: ignore[attr-defined]
+    return exc
+
+
 app = typer.Typer(
+    cls=_Group,
     name="missionlang",
     help="A mission language for aerial manipulators: validate, lint, draw and run missions.",
     no_args_is_help=True,
@@ -55,8 +91,8 @@ INTERNAL_ERROR = 3
 
 
 def main() -> None:
-    """Entry point: usage errors exit 2, mission problems 1, and a bug in missionlang itself
-    prints one line (the traceback only with MISSIONLANG_DEBUG=1) and exits 3."""
+    """Entry point: bad input (a usage error or a problem in a mission) exits 1, and a bug in
+    missionlang itself prints one line (the traceback only with MISSIONLANG_DEBUG=1) and exits 3."""
     import os
     import sys
 

@@ -10,7 +10,7 @@ YAML_SUFFIXES = (".yaml", ".yml")
 
 
 def existing_paths(paths: list[Path]) -> list[Path]:
-    """The paths, or a usage error (exit code 2) naming the first that does not exist."""
+    """The paths, or a usage error (exit code 1) naming the first that does not exist."""
     missing = [p for p in paths if not p.exists()]
     if missing:
         raise typer.BadParameter(f"no such file or folder: {missing[0]}", param_hint="PATHS")
