@@ -104,6 +104,23 @@ def test_grasp_fails_spoils_the_next_attach_only(faulty: bool) -> None:
     assert a.gripper.config.attach_failure_probability == 0.0  # the world's, back again
 
 
+def test_grip_lost_drops_the_held_package_without_a_push() -> None:
+    a, x, press_z = _over_package(3)
+    _inject(a, "grip_lost", 10.0)
+    obs = _fly(a, 13.0, {4.0: {"position_setpoint": [x, 0.0, press_z]},
+                         8.0: {"position_setpoint": [x, 0.0, 1.6]}})
+    held = a.gripper.attached_body
+    assert held is None  # let go at 10 s...
+    before = _at(obs, 9.9)
+    assert before["gripper.engaged"] is True and _at(obs, 10.1)["gripper.engaged"] is False
+    assert a.gripper.attach_attempts == 1  # ...and not grabbed again on the way down
+    package = min(a.world_model.packages, key=lambda p: abs(p.x_m - x))
+    body = next(b for b in a.space.bodies if abs(b.position.x - package.x_m) < 0.05
+                and b.mass == pytest.approx(package.mass_kg))
+    assert abs(body.position.x - package.x_m) < 0.05  # it fell straight, no sideways push
+    assert body.position.y < before["pose.z"] - 0.3  # well below the vehicle: it fell
+
+
 def test_arm_power_off_lets_the_arm_sag_and_comes_back() -> None:
     a = SimAdapter(seed=2, world=CALM)
     _inject(a, "arm_power_off", 1.0, 3.0)

@@ -59,6 +59,8 @@ def _kinds() -> Mapping[str, FaultKind]:
                   "growing older", {}, "required"),
         FaultKind("grasp_fails", "attach attempts of the gripper fail (without 'until': the "
                   "next attempt only)", {}, "optional"),
+        FaultKind("grip_lost", "the magnet lets go of what it holds, without the release's "
+                  "push: the package falls and the switch opens", {}, "none"),
         FaultKind("arm_power_off", "the arm's motors lose power (the arm sags under gravity)",
                   {}, "optional"),
         FaultKind("pilot_takeover", "the pilot flips the mode switch to manual: the autopilot "

@@ -625,7 +625,7 @@ class SimAdapter(Adapter):
         while self._fault_starts and self._fault_starts[0][0] <= k:
             _, index = self._fault_starts.pop(0)
             fault = self._faults[index]
-            if fault.kind != "battery_drop":
+            if FAULT_KINDS[fault.kind].window != "none":  # a one-shot is done at its start
                 self._active[index] = fault
             self._start_fault(fault)
         self._next_change = self._next_fault_step()
@@ -637,6 +637,8 @@ class SimAdapter(Adapter):
             self.vehicle.set_battery_percent(fault.arg("percent"))
         elif kind == "pilot_takeover":
             self.vehicle.set_sdk_mode(False)
+        elif kind == "grip_lost":
+            self.gripper.drop()
         elif kind == "arm_power_off":
             self.arm.set_power(False)
         elif kind == "grasp_fails":

@@ -270,17 +270,29 @@ class MagneticGripper:
         """Flip the polarity: remove the joints and push the package away from the pad along
         the plate's inward normal (the pad gets the opposite impulse). Returns whether a
         package was attached. The gripper attaches again only after a new landing."""
-        plate = self._attached
+        plate = self._let_go()
         if plate is None:
             return False
+        tip = self.body.local_to_world(self.tip_local_m)
+        impulse = -plate.normal_world() * self.config.release_impulse_n_s
+        plate.body.apply_impulse_at_world_point(impulse, tip)
+        self.body.apply_impulse_at_world_point(-impulse, tip)
+        return True
+
+    def drop(self) -> bool:
+        """The magnet lets go without a push (a fault: the hold is lost): the package falls
+        under its own weight. Returns whether one was attached; re-arming is as after a
+        release."""
+        return self._let_go() is not None
+
+    def _let_go(self) -> MatingPlate | None:
+        plate = self._attached
+        if plate is None:
+            return None
         self.space.remove(*self._joints)
         self._joints = ()
         self._attached = None
         self._armed_for_attempt = False
         self._pressed_plate = plate
         self._released, self._released_clear_s = plate, 0.0
-        tip = self.body.local_to_world(self.tip_local_m)
-        impulse = -plate.normal_world() * self.config.release_impulse_n_s
-        plate.body.apply_impulse_at_world_point(impulse, tip)
-        self.body.apply_impulse_at_world_point(-impulse, tip)
-        return True
+        return plate
