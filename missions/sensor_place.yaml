@@ -33,8 +33,12 @@ interrupts:
     description: The pilot's switch takes the vehicle back in every state off the ground.
   - when: battery.percent < $min_battery
     to: going_home
-    except: [going_home, touchdown, manual_control, done, aborted, landed_without_sensor]
-    description: A low battery sends the vehicle home to land.
+    except: [going_home, touchdown, manual_control, done, aborted, landed_without_sensor,
+             place, checking, post_place, retreating]
+    description: >
+      A low battery sends the vehicle home to land. At the wall (place, checking) the states'
+      own edges let go of the sensor and back away first, and post_place and retreating go
+      home anyway: flying home with the sensor stuck on the wall would tie the vehicle to it.
 states:
   tracking:
     description: Fit the plane of the wall's region of interest from the depth sensor.
@@ -61,13 +65,23 @@ states:
         recovery: true
         retry: {max: $retries, then: going_home}
       - after: 25 s
-        to: going_home
+        to: post_place
+        description: >
+          The stand-off is out of reach (a sensor stuck on the wall holds the vehicle there,
+          after a check that timed out): let go of it and back away before flying home.
   place:
     description: Press the sensor onto the wall until the wall pushes back.
     enter:
       - estimator: {thrust_gain: freeze, contact_force: reset}
+    exit:
+      # The freeze lasts only while the sensor is pressed or checked: whatever ends it (a low
+      # battery, the pilot's switch) flies on with the estimate adapting again.
+      - estimator: {thrust_gain: default}
     behavior: press
     transitions:
+      - when: battery.percent < $min_battery
+        to: post_place
+        description: A low battery; let go of the sensor and back away before flying home.
       - outcome: contact
         to: checking
       - after: $press_timeout
@@ -78,9 +92,14 @@ states:
   checking:
     description: Pull back gently; a stuck sensor pulls the vehicle towards the wall.
     enter:
-      - estimator: {contact_force: reset}
+      - estimator: {thrust_gain: freeze, contact_force: reset}
+    exit:
+      - estimator: {thrust_gain: default}
     behavior: check_adhesion
     transitions:
+      - when: battery.percent < $min_battery
+        to: post_place
+        description: A low battery; let go of the sensor and back away before flying home.
       - outcome: adhered
         to: post_place
         do:

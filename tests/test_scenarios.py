@@ -199,14 +199,20 @@ def test_coverage_reports_recovery_edges_first(tmp_path: Path) -> None:
     repo_scenarios = Path(__file__).resolve().parents[1] / "scenarios"
     result = CliRunner().invoke(app, ["test", str(repo_scenarios), "--coverage"])
     assert result.exit_code == 0, result.output
-    report = result.output[result.output.index("coverage of preflight"):].splitlines()
-    assert "recovery edges 1/2, all edges 9/15" in report[0]
-    assert "recovery" in report[1] and "recovery" in report[2]  # recovery edges first
-    assert report[1].strip().startswith("NEVER")  # the cancel interrupt: no scenario sends it
+    out = result.output
+    assert "coverage of pick_place (missions/pick_place.yaml): recovery edges 13/13" in out
+    assert "coverage of preflight (missions/preflight.yaml): recovery edges 2/2" in out
+    report = out[out.index("coverage of sensor_place"):].splitlines()
+    assert "recovery edges 5/6" in report[0]
+    kinds = ["recovery" in line.split("(")[0] for line in report[1:] if line.strip()]
+    assert kinds == sorted(kinds, reverse=True)  # recovery edges first
+    # never taken first: no shipped scenario blinds the depth sensor in pre_place
+    assert report[1].split()[:2] == ["NEVER", "recovery"]
+    assert "pre_place -> tracking" in report[1]
     as_json = CliRunner().invoke(app, ["test", str(repo_scenarios), "--coverage", "-f", "json"])
     data = json.loads(as_json.output)
     (cover,) = [c for c in data["coverage"] if c["mission"] == "preflight"]
-    assert (cover["recovery_edges_covered"], cover["recovery_edges"]) == (1, 2)
+    assert (cover["recovery_edges_covered"], cover["recovery_edges"]) == (2, 2)
     taken = {e["id"]: e["count"] for e in cover["edges_detail"]}
-    assert taken["checks#2"] == 3 and taken["interrupt#0"] == 0
+    assert taken["checks#2"] == 3 and taken["interrupt#0"] == 1  # preflight_cancelled
     assert len(data["scenarios"]) == len(list(repo_scenarios.glob("*.yaml")))

@@ -347,6 +347,27 @@ def test_manual_mode_ignores_sdk_commands() -> None:
     assert v.attitude_rad[1] > 0.25 and v.position_m[2] > z0 + 1.0
 
 
+def test_the_pilot_brakes_and_holds_the_height_of_the_switch_with_a_payload() -> None:
+    """In manual mode the pilot's hold stops a moving vehicle and wins back the height a
+    carried payload (not in the bare vehicle's hover thrust) makes it lose."""
+    v = Vehicle(quiet(command_delay_steps=0))
+    payload = pymunk.Body(0.3, 1e-4)
+    payload.position = v.body.position + (0.0, -0.3)
+    joint = pymunk.PivotJoint(v.body, payload, v.body.position + (0.0, -0.3))
+    v.space.add(payload, pymunk.Circle(payload, 0.02), joint)
+    v.body.velocity = payload.velocity = (1.0, 0.0)
+    v.command(cmd(90.0, pitch=0.3))  # what the onboard computer asks is ignored
+    v.set_sdk_mode(False)
+    x0, _, z0 = v.position_m
+    v.step_to(4.0)
+    assert abs(v.velocity_m_s[0]) < 0.1  # braked, within a second or so
+    assert 0.5 < v.position_m[0] - x0 < 1.2  # it coasted on some before stopping
+    assert z0 - 0.3 < v.position_m[2] < z0  # sank with the payload, winning it back
+    v.step_to(15.0)
+    assert abs(v.position_m[2] - z0) < 0.05  # the throttle trimmed: back at the height
+    assert abs(v.velocity_m_s[0]) < 0.02 and abs(v.attitude_rad[1]) < 0.02
+
+
 def test_signals_are_standard_and_typed() -> None:
     v = Vehicle(quiet())
     v.step_to(0.05)

@@ -64,7 +64,7 @@ def _kinds() -> Mapping[str, FaultKind]:
         FaultKind("arm_power_off", "the arm's motors lose power (the arm sags under gravity)",
                   {}, "optional"),
         FaultKind("pilot_takeover", "the pilot flips the mode switch to manual: the autopilot "
-                  "ignores commands and holds level with hover thrust", {}, "optional"),
+                  "ignores commands; the pilot brakes and holds the height", {}, "optional"),
         FaultKind("battery_drop", "the battery's charge drops to 'percent' at once",
                   {"percent": FaultArg(_PERCENT, "%", True, "the charge after the drop, 0-100")},
                   "none"),

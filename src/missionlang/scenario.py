@@ -307,8 +307,11 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
 
     mission = scenario.mission
     started = time.perf_counter()
-    adapter_cls = adapters().get(scenario.adapter or mission.adapter or DEFAULT_ADAPTER)
-    adapter = adapter_cls(seed=scenario.seed, world=scenario.world, rate_hz=mission.rate_hz)
+    name = scenario.adapter or mission.adapter or DEFAULT_ADAPTER
+    world = scenario.world
+    if world is None and mission.world is not None and name == mission.adapter:
+        world = Path(mission.world)  # the mission's own world, as `missionlang run` flies it
+    adapter = adapters().get(name)(seed=scenario.seed, world=world, rate_hz=mission.rate_hz)
     faults = [step.fault for step in scenario.timeline if step.fault is not None]
     if faults:
         try:

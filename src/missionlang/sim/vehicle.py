@@ -58,6 +58,15 @@ SIGNAL_NAMES: tuple[str, ...] = (
 )
 
 _DEG = math.pi / 180.0
+# The pilot's hold in manual mode (mine; docs/vehicle.md): a human's slow loop, not the
+# autopilot's. Brake: horizontal speed decays with a 1 s time constant. Height: a PID with
+# ω_n = 2 rad/s, ζ ≈ 0.9, and an integral that trims for a carried payload (a 0.3 kg one
+# makes the vehicle sink about 20 cm, won back in about 5 s: tests/test_vehicle.py).
+PILOT_BRAKE_PER_S = 1.0
+PILOT_KP_Z_PER_S2 = 4.0
+PILOT_KD_Z_PER_S = 3.5
+PILOT_KI_Z_PER_S3 = 2.0
+PILOT_MAX_ACCEL_M_S2 = 3.0
 
 #: The IMU's noise comes in blocks of this many physics steps: the nine standard normals of
 #: step k are row k mod B of ``default_rng([seed, 3, k // B]).standard_normal((B, 9))``. A
@@ -384,13 +393,16 @@ class Vehicle:
         self._constants = _StepConstants.of(cfg)
         self.armed = cfg.armed_at_start
         self.sdk_mode = cfg.sdk_mode_at_start
+        self._pilot_hold_z_m = float(cfg.start_position_m[1])  # the height the pilot holds
+        self._pilot_integral_m_s = 0.0
         # Battery.
         self._charge_fraction = cfg.battery.initial_percent / 100.0
         self._current_a = 0.0
         self._voltage_v = cfg.battery.open_circuit_voltage_v(self._charge_fraction)
         self._thrust_n = 0.0
         # The latest SDK command. Until the first one arrives (and in the delay FIFO at the
-        # start) it is the hold command, level with hover thrust: the vehicle starts hovering.
+        # start) it is the pilot's hold command (at rest: level, hover thrust): the vehicle
+        # starts hovering.
         self._sdk_command = self._hold_command()
         self._fifo: deque[_Command] = deque(
             [self._sdk_command] * cfg.command_delay_steps)
@@ -443,8 +455,11 @@ class Vehicle:
 
     def set_sdk_mode(self, sdk_mode: bool) -> None:
         """The pilot's switch: True hands control to the onboard computer; False is manual,
-        where the pilot holds the attitude level with hover thrust and SDK commands are
-        ignored."""
+        where the pilot brakes the vehicle and holds the height it had at the switch (see
+        :meth:`_hold_command`) and SDK commands are ignored."""
+        if self.sdk_mode and not sdk_mode:
+            self._pilot_hold_z_m = float(self.body.position.y)
+            self._pilot_integral_m_s = 0.0
         self.sdk_mode = bool(sdk_mode)
 
     def arm(self) -> None:
@@ -632,8 +647,21 @@ class Vehicle:
     # ------------------------------------------------------------------ read-out
 
     def _hold_command(self) -> _Command:
-        """Level attitude, no yaw rate, the thrust that carries the vehicle's own weight."""
-        return _Command(0.0, 0.0, 0.0, GRAVITY_M_S2 / self.thrust_gain_m_s2)
+        """The pilot's stick in manual mode: brake the horizontal motion and hold the height of
+        the switch, as a pilot does by eye: slow gains (about a second to stop, a few to win
+        back lost height; PILOT_* in docs/vehicle.md), throttle trimmed for what the vehicle
+        carries through the integral. No yaw rate; the attitude through the autopilot."""
+        v = self.body.velocity
+        ez = self._pilot_hold_z_m - float(self.body.position.y)
+        self._pilot_integral_m_s += ez * self.dt_s
+        ax = -PILOT_BRAKE_PER_S * float(v.x)
+        az = (PILOT_KP_Z_PER_S2 * ez - PILOT_KD_Z_PER_S * float(v.y)
+              + PILOT_KI_Z_PER_S3 * self._pilot_integral_m_s)
+        ax = max(-PILOT_MAX_ACCEL_M_S2, min(PILOT_MAX_ACCEL_M_S2, ax))
+        az = max(-PILOT_MAX_ACCEL_M_S2, min(PILOT_MAX_ACCEL_M_S2, az))
+        up = GRAVITY_M_S2 + az
+        return _Command(0.0, math.atan2(ax, up), 0.0,
+                        math.hypot(ax, up) / self.thrust_gain_m_s2)
 
     def _loaded_voltage_v(self) -> float:
         bat = self.config.battery
