@@ -5,16 +5,20 @@ vehicle pulls away from the surface (``speed`` away from it, the pull limited to
 ``mass`` by the same :class:`ForceLoop` ``press`` pushes with, the press's push faded out over
 ``ramp`` first, so the lean turns round gently), still holding the payload. A
 payload stuck to the wall holds the vehicle back: the contact-force estimate along the normal
-turns positive. ``adhered`` once it has stayed above ``threshold`` for ``hold``; ``detached``
-when the vehicle has moved ``max_travel`` away (the payload came off with it) or ``timeout``
-has passed without it. The direction and height come as in ``press`` (the tracked region's
-normal, else ``x``, else the heading). Reset the contact-force estimate and keep the thrust
-gain frozen on entry (the mission's ``estimator`` action), as the original's checking action
-does.
+turns positive. It is read less ``press.baseline`` (the level ``press`` measured in free
+flight on its way in, when there is one): the IMU's attitude bias (0.5 deg of pitch reads as
+about 0.3 N along the normal) and a steady wind would otherwise hide a stuck payload, or fake
+one. ``adhered`` once it has stayed above ``threshold`` for
+``hold``; ``detached`` when the vehicle has moved ``max_travel`` away (the payload came off
+with it) or ``timeout`` has passed without it. The direction and height come as in ``press``
+(the tracked region's normal, else ``x``, else the heading). Reset the contact-force
+estimate and keep the thrust gain frozen on entry (the mission's ``estimator`` action), as the
+original's checking action does.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -62,10 +66,11 @@ class CheckAdhesion(Behavior):
     })
     success_outcomes = ("adhered",)
     failure_outcomes = ("detached",)
-    reads = (*FLIGHT_READS, *SURFACE_READS)
+    reads = (*FLIGHT_READS, *SURFACE_READS, "press.baseline")
     publishes = (SignalSpec("check.force", SignalType.FLOAT, "N",
-                            "the contact-force estimate along the surface normal (positive: "
-                            "held back)", source="behavior:check_adhesion"),)
+                            "the contact-force estimate along the surface normal less "
+                            "press.baseline (positive: held back)",
+                            source="behavior:check_adhesion"),)
     can_block = False
 
     def __init__(self) -> None:
@@ -73,11 +78,15 @@ class CheckAdhesion(Behavior):
         self._params: Mapping[str, Any] = {}
         self._above_since: float | None = None
         self._until_s = 0.0
+        self._baseline = 0.0
 
     def start(self, ctx: BehaviorContext, params: Mapping[str, Any], t: float) -> None:
         self._params = params
         self._above_since = None
         self._until_s = t + float(params["timeout"])
+        baseline = ctx.signals.get("press.baseline")
+        self._baseline = (float(baseline) if isinstance(baseline, (int, float))
+                          and math.isfinite(baseline) else 0.0)
         direction, z = surface_setup(params, ctx.signals)
         # Start from the push the press left (the estimate along the normal, if pressing).
         pushing = max(0.0, -contact_force(ctx.signals, direction))
@@ -91,6 +100,7 @@ class CheckAdhesion(Behavior):
         force = contact_force(ctx.signals, self._loop.direction)
         commands = self._loop.command(t, ctx.signals, force)
         status: Status | str = Status.RUNNING
+        force -= self._baseline
         if force > float(p["threshold"]):
             if self._above_since is None:
                 self._above_since = t

@@ -17,6 +17,10 @@ axes held). The
 estimate (``estimator.contact_force``, N, world axes; negative when the wall pushes back) is
 read along the normal: ``contact`` once it has stayed below -``threshold`` for ``hold`` (long
 enough for an adhesive to take: the world's payload needs its press held for a dwell).
+On the way in it also measures the estimate's free-flight level along the normal (the mean
+from ``BASELINE_SETTLE_S`` after the start until the first sign of contact), published as
+``press.baseline``: the IMU's attitude bias (0.5 deg of pitch reads as about 0.3 N) and wind
+drag, which ``check_adhesion`` takes off its reading.
 Freeze the thrust-gain estimator for the press (the mission's ``estimator: {thrust_gain:
 freeze}`` action), as the original does, so the push is not absorbed into k_t. There is no
 timeout of its own: give the state an ``after:`` edge.
@@ -38,12 +42,17 @@ from missionlang.behavior import (
 from missionlang.signals import SignalSpec, SignalType
 from missionlang_behaviors._flight import FLIGHT_READS
 from missionlang_behaviors._manipulation import (
+    CONTACT_ONSET_N,
     SURFACE_READS,
     ForceLoop,
     contact_force,
     surface_params,
     surface_setup,
 )
+
+#: How long after the start the baseline waits (s, mine): the mission resets the contact-force
+#: estimate on entry, and the estimate takes a few tenths of a second to settle from zero.
+BASELINE_SETTLE_S = 0.5
 
 
 class Press(Behavior):
@@ -69,17 +78,27 @@ class Press(Behavior):
     reads = (*FLIGHT_READS, *SURFACE_READS)
     publishes = (SignalSpec("press.force", SignalType.FLOAT, "N",
                             "the contact-force estimate along the surface normal (negative: "
-                            "pressing)", source="behavior:press"),)
+                            "pressing)", source="behavior:press"),
+                 SignalSpec("press.baseline", SignalType.FLOAT, "N",
+                            "the estimate along the normal in free flight before the contact "
+                            "(IMU bias, wind; 0 until measured)", source="behavior:press"))
     can_block = True
 
     def __init__(self) -> None:
         self._loop = ForceLoop()
         self._params: Mapping[str, Any] = {}
         self._below_since: float | None = None
+        self._start_s = 0.0
+        self._touched = False
+        self._baseline_sum = 0.0
+        self._baseline_n = 0
 
     def start(self, ctx: BehaviorContext, params: Mapping[str, Any], t: float) -> None:
         self._params = params
         self._below_since = None
+        self._start_s = t
+        self._touched = False
+        self._baseline_sum, self._baseline_n = 0.0, 0
         direction, z = surface_setup(params, ctx.signals)
         self._loop = ForceLoop()
         self._loop.begin(t, ctx.signals, direction, float(params["speed"]),
@@ -96,4 +115,10 @@ class Press(Behavior):
                 status = "contact"
         else:
             self._below_since = None
-        return StepResult(status, commands, {"press.force": force})
+        if force < -CONTACT_ONSET_N:
+            self._touched = True
+        elif not self._touched and t - self._start_s >= BASELINE_SETTLE_S - 1e-9:
+            self._baseline_sum += force
+            self._baseline_n += 1
+        baseline = self._baseline_sum / self._baseline_n if self._baseline_n else 0.0
+        return StepResult(status, commands, {"press.force": force, "press.baseline": baseline})

@@ -497,6 +497,22 @@ def test_the_sensor_placement_chains_with_a_real_adhesive(sensor_placed: Run) ->
     assert held and held[0] > 0.4
 
 
+def test_check_adhesion_reads_the_pull_against_the_free_flight_baseline(
+        worlds: dict[str, Path]) -> None:
+    """Seed 28's IMU carries +0.58 deg of pitch bias: the contact-force estimate reads about
+    -0.3 N along the wall's normal in free flight, which is most of what the check's pull
+    shows. press measures that level on its way in and the check takes it off, so the stuck
+    sensor reads as held back (without it the check timed out: detached, 4 s)."""
+    run = Run(_chain(WALL_CHAIN, enter=WALL_ENTER), worlds["wall"], 40.0, seed=28)
+    assert math.degrees(run.adapter.vehicle.attitude_bias_rad[1]) > 0.5
+    assert run.final == "done"
+    assert run.adapter.adhesive is not None and run.adapter.adhesive.stuck
+    baselines = [s["press.baseline"] for _, s in run.in_state("check") if "press.baseline" in s]
+    assert baselines and -0.5 < baselines[-1] < -0.15
+    held = [s["check.force"] for _, s in run.in_state("release")[:1]]
+    assert held and held[0] > 0.4
+
+
 def test_check_adhesion_detaches_when_the_payload_does_not_stick(
         worlds: dict[str, Path]) -> None:
     run = Run(_chain(WALL_CHAIN[:5], enter=WALL_ENTER), worlds["wall_fails"], 40.0)

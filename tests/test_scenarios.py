@@ -202,13 +202,17 @@ def test_coverage_reports_recovery_edges_first(tmp_path: Path) -> None:
     out = result.output
     assert "coverage of pick_place (missions/pick_place.yaml): recovery edges 13/13" in out
     assert "coverage of preflight (missions/preflight.yaml): recovery edges 2/2" in out
-    report = out[out.index("coverage of sensor_place"):].splitlines()
-    assert "recovery edges 5/6" in report[0]
-    kinds = ["recovery" in line.split("(")[0] for line in report[1:] if line.strip()]
-    assert kinds == sorted(kinds, reverse=True)  # recovery edges first
-    # never taken first: no shipped scenario blinds the depth sensor in pre_place
-    assert report[1].split()[:2] == ["NEVER", "recovery"]
-    assert "pre_place -> tracking" in report[1]
+    assert "coverage of sensor_place (missions/sensor_place.yaml): recovery edges 6/6" in out
+    # One scenario alone leaves edges untaken: recovery edges first, the untaken ones first.
+    one = CliRunner().invoke(app, ["test", str(repo_scenarios / "pick_place_marker_lost.yaml"),
+                                   "--coverage"])
+    report = one.output[one.output.index("coverage of pick_place"):].splitlines()
+    assert "recovery edges 1/13" in report[0]
+    lines = [line for line in report[1:] if line.strip()]
+    kinds = ["recovery" in line.split("(")[0] for line in lines]
+    assert kinds == sorted(kinds, reverse=True) and kinds.count(True) == 13
+    assert all(line.split()[:2] == ["NEVER", "recovery"] for line in lines[:12])
+    assert "pre_pick -> reset_visual_servoing  outcome 'lost'" in lines[12]
     as_json = CliRunner().invoke(app, ["test", str(repo_scenarios), "--coverage", "-f", "json"])
     data = json.loads(as_json.output)
     (cover,) = [c for c in data["coverage"] if c["mission"] == "preflight"]

@@ -90,6 +90,17 @@ def _over_package(seed: int, world: Path = CALM) -> tuple[SimAdapter, float, flo
     return a, package.x_m, w.table.height_m + package.height_m + reach - 0.01
 
 
+def test_depth_lost_empties_the_point_cloud_and_keeps_its_noise_in_step() -> None:
+    wall = Path(__file__).resolve().parent.parent / "missions" / "worlds" / "wall_sensor.yaml"
+    a = SimAdapter(seed=1, world=wall)
+    _inject(a, "depth_lost", 1.0, 2.0)
+    obs = _fly(a, 3.0)
+    same = _fly(SimAdapter(seed=1, world=wall), 3.0)
+    assert len(_at(obs, 0.8)["depth.points"]) > 30
+    assert _at(obs, 1.5)["depth.points"] == ()
+    assert _at(obs, 2.6)["depth.points"] == _at(same, 2.6)["depth.points"]  # back, unchanged
+
+
 @pytest.mark.parametrize("faulty", [False, True])
 def test_grasp_fails_spoils_the_next_attach_only(faulty: bool) -> None:
     a, x, press_z = _over_package(3)

@@ -57,6 +57,8 @@ def _kinds() -> Mapping[str, FaultKind]:
                   "required"),
         FaultKind("frame_drop", "camera frames are dropped: the last frame's detections stay, "
                   "growing older", {}, "required"),
+        FaultKind("depth_lost", "the depth sensor returns no points (a glossy or sunlit wall): "
+                  "depth.points is empty", {}, "required"),
         FaultKind("grasp_fails", "attach attempts of the gripper fail (without 'until': the "
                   "next attempt only)", {}, "optional"),
         FaultKind("grip_lost", "the magnet lets go of what it holds, without the release's "

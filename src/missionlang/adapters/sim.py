@@ -841,7 +841,10 @@ class SimAdapter(Adapter):
         roi = self.roi_rectangle()
         assert roi is not None
         pose = self.depth_pose()
-        points_c = self.depth_sensor.measure(t, roi, pose)
+        points_c = self.depth_sensor.measure(t, roi, pose)  # drawn even when lost: the
+        if self._any_active("depth_lost"):                   # noise stream stays in step
+            self._depth_points = ()
+            return self._depth_points
         if len(points_c) > _DEPTH_MAX_POINTS:
             stride = math.ceil(len(points_c) / _DEPTH_MAX_POINTS)
             points_c = points_c[::stride]
