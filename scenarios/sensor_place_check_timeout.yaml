@@ -3,9 +3,8 @@ scenario: 1
 name: sensor_place_check_timeout
 description: >
   The adhesion check cannot decide in time (a 1 s check timeout, shorter than a check takes):
-  the timeout goes back to pre_place to press again, but the sensor is stuck on the wall and
-  the magnet still holds it, so the stand-off is out of reach; pre_place's own timeout lets go
-  of the sensor and backs away before flying home.
+  each timeout goes back to pre_place and presses again; when the retries are used up the
+  vehicle lets go of the sensor, backs away, flies home and lands, the placing unconfirmed.
 mission: ../missions/sensor_place.yaml
 adapter: sim
 params: {check_timeout: 1 s}
@@ -13,5 +12,7 @@ until: 90 s
 expect:
   - {state: checking, within: [11.5 s, 12 s]}
   - {state: pre_place, within: [12.5 s, 13 s]}
-  - {state: post_place, within: [37.5 s, 38 s]}
+  - {state: checking, within: [20 s, 40 s]}
+  - {state: post_place, within: [40 s, 55 s]}
+  - {state: done, never: true}
   - {final_state: landed_without_sensor}

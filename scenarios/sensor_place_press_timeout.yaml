@@ -12,7 +12,7 @@ until: 60 s
 expect:
   - {state: place, within: [6.5 s, 7 s]}
   - {state: place, within: [11 s, 12 s]}
-  - {state: place, within: [15.5 s, 17 s]}
+  - {state: place, within: [15.5 s, 18 s]}
   - {state: checking, never: true}
-  - {state: post_place, within: [17.5 s, 19 s]}
+  - {state: post_place, within: [17.5 s, 20 s]}
   - {final_state: landed_without_sensor}

@@ -4,6 +4,7 @@ seed, every kind of bad world gets its diagnostic at the right line and column, 
 
 from __future__ import annotations
 
+import math
 import shutil
 import subprocess
 import sys
@@ -100,6 +101,9 @@ def test_wall_sensor_has_roi_and_adhesive_payload() -> None:
     assert payload.dwell_time_s == pytest.approx(0.5)
     assert world.faults.adhesion_failure_probability == payload.failure_probability == 0.05
     assert world.packages == () and world.table is None
+    assert world.vehicle.gripper.hold_moment_n_m == pytest.approx(0.1)  # N*m, from "0.1 N*m"
+    table = load_world(REPO / "missions" / "worlds" / "table_shelf.yaml", seed=3)
+    assert table.vehicle.gripper.hold_moment_n_m == math.inf  # rigid unless said
 
 
 # ---------------------------------------------------------------------------------- sampling

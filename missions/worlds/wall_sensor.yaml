@@ -13,6 +13,10 @@ vehicle:
     link_masses: [45 g, 35 g]
   gripper:
     tolerance: 2 cm
+    # The sensor's plate may turn on the pad against 0.1 N*m (mine): held rigid, the vehicle's
+    # lean turning round from the press to the check's pull (about 12 deg) peeled the
+    # adhesive off the wall (3 of 101 campaign trials).
+    hold_moment: 0.1 N*m
 
 start: {x: 0 m, z: 1.5 m, pitch: 0 deg}
 

@@ -325,6 +325,7 @@ class SimAdapter(Adapter):
             initial_joint_angles_rad=start_q)
         self._gripper_config = GripperConfig(
             tolerance_m=w.vehicle.gripper.tolerance_m,
+            hold_moment_n_m=w.vehicle.gripper.hold_moment_n_m,
             attach_failure_probability=w.faults.attach_failure_probability)
         self.gripper = MagneticGripper(
             self.space, self.arm.end_effector_body, self.arm.end_effector_local_m,

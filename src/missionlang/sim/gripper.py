@@ -45,6 +45,9 @@ class GripperConfig:
     release_impulse_n_s: float = 0.05
     # The magnet's holding force; inf holds whatever the arm can lift (mine).
     hold_force_n: float = math.inf
+    # N*m: the moment the magnet holds the plate against turning on the pad with (the gear
+    # joint's limit; default rigid). A flat pad holds a moment about F·r at most.
+    hold_moment_n_m: float = math.inf
     friction: float = 0.8  # the pad on a plate (mine)
     # After a release, the plate let go of is not attached again until the pad has been clear
     # of it this long (mine): a package stuck to a wall springs back onto the pad after the
@@ -67,8 +70,10 @@ class GripperConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be non-negative, got {value!r}")
-        if math.isnan(self.hold_force_n) or self.hold_force_n <= 0.0:
-            raise ValueError(f"hold_force_n must be positive, got {self.hold_force_n!r}")
+        for name in ("hold_force_n", "hold_moment_n_m"):
+            value = getattr(self, name)
+            if math.isnan(value) or value <= 0.0:
+                raise ValueError(f"{name} must be positive, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -261,7 +266,8 @@ class MagneticGripper:
         gear = pymunk.GearJoint(self.body, plate.body, plate.body.angle - self.body.angle, 1.0)
         for joint in (pivot, gear):
             joint.collide_bodies = False
-            joint.max_force = self.config.hold_force_n
+        pivot.max_force = self.config.hold_force_n
+        gear.max_force = self.config.hold_moment_n_m
         self._joints = (pivot, gear)
         self.space.add(*self._joints)
         self._attached = plate

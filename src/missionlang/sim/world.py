@@ -32,6 +32,7 @@ from missionlang.units import (
     LENGTH,
     MASS,
     TIME,
+    TORQUE,
     VELOCITY,
     Dim,
     UnitError,
@@ -81,6 +82,7 @@ class Arm:
 @dataclass(frozen=True)
 class Gripper:
     tolerance_m: float
+    hold_moment_n_m: float = math.inf  # the magnet's hold against turning the plate
 
 
 @dataclass(frozen=True)
@@ -373,7 +375,9 @@ def _build(r: _Reader, file: str, seed: int) -> World:
         ),
         gripper=Gripper(tolerance_m=r.num(("vehicle", "gripper", "tolerance"), LENGTH,
                                           default=0.02, low=0, low_open=True,
-                                          high=MAX_GRIPPER_TOLERANCE_M)),
+                                          high=MAX_GRIPPER_TOLERANCE_M),
+                        hold_moment_n_m=r.num(("vehicle", "gripper", "hold_moment"), TORQUE,
+                                              default=math.inf, low=0, low_open=True)),
     )
     start = Pose(r.num(("start", "x"), LENGTH), r.num(("start", "z"), LENGTH, low=0),
                  r.num(("start", "pitch"), ANGLE, default=0.0),
