@@ -237,9 +237,9 @@ def test_the_arm_picks_up_a_package() -> None:
     assert tip == pytest.approx((0.3, 0.25), abs=0.01)  # at the lifted target
 
 
-def _turned_under(torque_n_m: float, config: GripperConfig | None) -> float:
+def _twisted(torque_n_m: float, config: GripperConfig | None) -> tuple[float, bool]:
     """Lift a package, then twist it with ``torque_n_m`` for 0.2 s: how far it turned (rad)
-    relative to the pad (the probe does not turn)."""
+    relative to the pad (the probe does not turn), and whether it is still attached."""
     scene = Scene(0.0, config)
     scene.land()
     scene.lift(0.5)
@@ -250,27 +250,16 @@ def _turned_under(torque_n_m: float, config: GripperConfig | None) -> float:
         scene.package.torque = torque_n_m
         scene.space.step(DT_S)
         scene.gripper.update()
-    return abs(scene.package.angle - start)
+    return abs(scene.package.angle - start), scene.gripper.attached
 
 
 def test_the_magnets_hold_moment_lets_the_plate_turn_only_beyond_it() -> None:
     limited = GripperConfig(hold_moment_n_m=0.02)
-    assert _turned_under(0.05, None) < 1e-3  # rigid by default
-    assert _turned_under(0.01, limited) < 1e-3  # below the hold moment: held
-    assert _turned_under(0.05, limited) > 0.1  # beyond it: the plate turns on the pad
-    assert _still_holds_after_a_twist(limited)
-
-
-def _still_holds_after_a_twist(config: GripperConfig) -> bool:
-    """Turning on the pad is not letting go: the package is still attached after a twist."""
-    scene = Scene(0.0, config)
-    scene.land()
-    scene.lift(0.5)
-    for _ in range(200):
-        scene.package.torque = 0.05
-        scene.space.step(DT_S)
-        scene.gripper.update()
-    return scene.gripper.attached
+    assert _twisted(0.05, None)[0] < 1e-3  # rigid by default
+    assert _twisted(0.01, limited)[0] < 1e-3  # below the hold moment: held
+    turned, attached = _twisted(0.05, limited)
+    assert turned > 0.1  # beyond it: the plate turns on the pad
+    assert attached  # turning on the pad is not letting go
 
 
 def test_config_and_plate_validation() -> None:
