@@ -9,6 +9,8 @@ from typer.testing import CliRunner
 
 REPO = Path(__file__).resolve().parent.parent
 
+pytest_plugins = ["pytester"]  # tests of the test helpers run pytest on small test files
+
 
 @pytest.fixture
 def repo() -> Path:

@@ -97,7 +97,7 @@ def test_usage_errors_exit_1_with_the_problem_named(runner: CliRunner, tmp_path:
         assert "--help' for help" in result.output  # the hint
 
 
-def test_the_installed_command_exits_1_on_a_usage_error_and_2_for_bare_help(
+def test_the_installed_command_exits_1_on_a_usage_error_and_0_for_bare_help(
         tmp_path: Path) -> None:
     def run(*args: str) -> subprocess.CompletedProcess[str]:
         return subprocess.run([sys.executable, "-m", "missionlang", *args], cwd=tmp_path,
@@ -106,8 +106,24 @@ def test_the_installed_command_exits_1_on_a_usage_error_and_2_for_bare_help(
     bad = run("run", "nope.yaml")
     assert bad.returncode == 1 and "no such file: nope.yaml" in bad.stderr
     assert "Traceback" not in bad.stderr
-    bare = run()  # no arguments: the help, with click's own code for it
-    assert bare.returncode == 2 and "Usage: " in bare.stdout and "Commands" in bare.stdout
+    bare = run()  # no arguments: the help, which is not an error
+    assert bare.returncode == 0 and "Usage: " in bare.stdout and "Commands" in bare.stdout
+    assert bare.stderr == ""
+
+
+def test_shell_completion_is_offered_and_completes_commands(tmp_path: Path) -> None:
+    import os
+
+    help_text = subprocess.run([sys.executable, "-m", "missionlang", "--help"], cwd=tmp_path,
+                               capture_output=True, text=True, timeout=60).stdout
+    assert "--install-completion" in help_text and "--show-completion" in help_text
+    # what the installed bash completion script asks the program: complete "missionlang va"
+    env = dict(os.environ, _MISSIONLANG_COMPLETE="complete_bash", COMP_WORDS="missionlang va",
+               COMP_CWORD="1")
+    script = Path(sys.executable).parent / "missionlang"  # completion keys on the program name
+    done = subprocess.run([str(script)], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and "validate" in done.stdout.split()
 
 
 def test_folders_are_searched_recursively(runner: CliRunner, tmp_path: Path,

@@ -1,9 +1,10 @@
 """``missionlang graph``: DOT and Mermaid of every shipped mission, golden files, the run overlay,
 the missing-``dot`` message and bad input.
 
-The DOT of every shipped mission goes through the real graphviz ``dot -Tsvg`` (graphviz is
-installed on every machine and in CI; a missing ``dot`` fails the test, it never skips), with no
-warning allowed. Mermaid cannot be rendered here, so its output is checked against the rules of
+The DOT of every shipped mission goes through the real graphviz ``dot -Tsvg``, with no warning
+allowed. Where graphviz is not installed those renderings skip with the reason; in CI
+(MISSIONLANG_REQUIRE_DOT set by .ci/run) a missing ``dot`` fails them (tests/_graphviz.py).
+Mermaid cannot be rendered here, so its output is checked against the rules of
 ``stateDiagram-v2`` that a renderer enforces: an edge joins states of one block, a composite
 (group) has a label only, no ``;`` in text, no ``<`` that opens an HTML tag.
 
@@ -24,6 +25,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from _graphviz import require_dot
 from missionlang import graph as g
 from missionlang import ir
 from missionlang.cli.app import app
@@ -128,8 +130,7 @@ def _tricky() -> ir.Mission:
 
 def _dot_svg(text: str) -> str:
     """Render with the real dot; fail on an error or any warning."""
-    exe = shutil.which("dot")
-    assert exe, "graphviz's dot must be installed (apt-get install graphviz): not skipped"
+    exe = require_dot()
     proc = subprocess.run([exe, "-Tsvg"], input=text.encode(), capture_output=True, timeout=60)
     stderr = proc.stderr.decode()
     assert proc.returncode == 0, stderr
@@ -212,10 +213,9 @@ def test_shipped_missions_found() -> None:
 def test_dot_of_shipped_mission_renders(path: Path) -> None:
     mission = _mission(path)
     dot = g.to_dot(mission)
-    svg = _dot_svg(dot)
     for name in mission.states:  # every state is drawn, as a node or as a cluster
         assert f'"{name}"' in dot or f'"cluster_{name}"' in dot
-    assert "Interrupts" in svg
+    assert "Interrupts" in _dot_svg(dot)
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
@@ -283,7 +283,6 @@ def test_dot_draws_the_papers_colours_and_shapes() -> None:
 def test_tricky_mission_escapes_and_nests() -> None:
     mission = _tricky()
     dot = g.to_dot(mission)
-    _dot_svg(dot)
     assert 'subgraph "cluster_work.outer" {' in dot
     assert "in_state(&quot;work.note&quot;)" in dot  # HTML label escaping
     assert 'tooltip="A \\"quoted\\" description; with a semicolon."' in dot
@@ -302,6 +301,7 @@ def test_tricky_mission_escapes_and_nests() -> None:
     assert "work__outer --> work__note : event go [battery.percent<50] (inner_a → note)" \
         in mermaid
     assert g.to_dot(mission) == dot and g.to_mermaid(mission) == mermaid  # deterministic
+    _dot_svg(dot)
 
 
 def test_mermaid_text_is_made_safe() -> None:
@@ -343,7 +343,6 @@ def test_run_overlay(runner: CliRunner, tmp_path: Path) -> None:
     result = runner.invoke(app, ["graph", str(MISSIONS / "preflight.yaml"), "--run", str(log)])
     assert result.exit_code == 0, result.output
     dot = result.stdout
-    _dot_svg(dot)
     lines = dot.splitlines()
     taken = next(x for x in lines if x.strip().startswith('"waiting_for_handover" -> "settling"'))
     assert "penwidth=3" in taken and "(taken 1×)" in taken
@@ -368,6 +367,7 @@ def test_run_overlay(runner: CliRunner, tmp_path: Path) -> None:
         in mermaid
     assert "recovery: [not autopilot.sdk_mode] retry ≤ 2 (never taken)" in mermaid
     assert "class aborted unvisited" not in mermaid  # finals keep their success/failure class
+    _dot_svg(dot)
 
 
 def test_run_overlay_counts_an_interrupt(runner: CliRunner, tmp_path: Path) -> None:
@@ -484,6 +484,7 @@ def _copy_preflight(tmp_path: Path) -> Path:
 
 
 def test_svg_and_png(runner: CliRunner, tmp_path: Path) -> None:
+    require_dot()
     mission = _copy_preflight(tmp_path)
     out = tmp_path / "out.svg"
     result = runner.invoke(app, ["graph", str(mission), "-f", "svg", "-o", str(out)])
@@ -579,8 +580,9 @@ def test_docs_example_is_current(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     result = compile_text(yaml_block.group(1), name="pause.yaml")
     assert result.mission is not None, result.diagnostics
     assert g.to_mermaid(result.mission) == mermaid_block.group(1)
-    _dot_svg(g.to_dot(result.mission))
-    monkeypatch.setattr(g.shutil, "which", lambda name: None)
-    with pytest.raises(g.GraphError) as info:
-        g.render_with_dot("digraph {}", "png")
+    with monkeypatch.context() as patch:
+        patch.setattr(g.shutil, "which", lambda name: None)
+        with pytest.raises(g.GraphError) as info:
+            g.render_with_dot("digraph {}", "png")
     assert f"missionlang graph: {info.value}\n" in text
+    _dot_svg(g.to_dot(result.mission))

@@ -109,11 +109,35 @@ def test_formats_json_github_and_sarif_validates(tmp_path: Path) -> None:
     sarif = json.loads(runner.invoke(app, ["lint", str(path), "-f", "sarif"]).output)
     schema = json.loads((REPO / "tests" / "fixtures" / "sarif-schema-2.1.0.json")
                         .read_text(encoding="utf-8"))
-    jsonschema.Draft4Validator(schema).validate(sarif)
+    checker = jsonschema.Draft4Validator.FORMAT_CHECKER
+    # the 'uri' format is checked only when a URI library is installed (jsonschema's
+    # format-nongpl extra, in the test dependencies): without it this test could not fail
+    assert "uri" in checker.checkers and not checker.conforms("docs/lint-rules.md#l005", "uri")
+    jsonschema.Draft4Validator(schema, format_checker=checker).validate(sarif)
+    assert rules_have_absolute_help(sarif)
     (result,) = sarif["runs"][0]["results"]
     assert result["ruleId"] == "L005" and result["level"] == "warning"
     rules = sarif["runs"][0]["tool"]["driver"]["rules"]
     assert rules[result["ruleIndex"]]["id"] == "L005"
+
+
+def rules_have_absolute_help(sarif: dict) -> bool:
+    from urllib.parse import urlparse
+
+    rules = sarif["runs"][0]["tool"]["driver"]["rules"]
+    return all(urlparse(r["helpUri"]).scheme == "https" for r in rules)
+
+
+def test_sarif_artifact_uris_are_uris(tmp_path: Path) -> None:
+    folder = tmp_path / "my missions"
+    folder.mkdir()
+    path = _write(folder, dict(((c, k), t) for c, k, t in EXAMPLES)[("L005", "fails")])
+    sarif = json.loads(CliRunner().invoke(app, ["lint", str(path), "-f", "sarif"]).output)
+    uri = sarif["runs"][0]["results"][0]["locations"][0]["physicalLocation"][
+        "artifactLocation"]["uri"]
+    assert uri.startswith("file:///") and "my%20missions" in uri
+    checker = jsonschema.Draft4Validator.FORMAT_CHECKER
+    assert checker.conforms(uri, "uri-reference")
 
 
 def test_every_shipped_mission_lints_clean() -> None:

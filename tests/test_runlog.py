@@ -213,3 +213,45 @@ def test_ctrl_c_stops_cleanly_with_exit_130(tmp_path: Path) -> None:
     data = read_log(log)
     assert data.complete and data.end is not None
     assert data.end["outcome"] == "interrupted"
+
+
+def _strict(line: str) -> object:
+    """json.loads that refuses NaN and Infinity, as jq and JavaScript's JSON.parse do."""
+    def refuse(name: str) -> object:
+        raise ValueError(f"not JSON: {name}")
+    return json.loads(line, parse_constant=refuse)
+
+
+def test_every_line_is_strict_json_with_the_non_finite_values_marked(tmp_path: Path) -> None:
+    import numpy as np
+
+    path = tmp_path / "log.jsonl"
+    record = {"type": "obs", "t": 1.0, "signals": {
+        "imu.accel": [0.0, float("nan"), -float("inf")], "a/b~c": float("inf"),
+        "arr": np.array([1.0, np.nan]), "ok": 2.5, "f32": np.float32("nan")}}
+    with RunLogWriter(path) as w:
+        w.write({"type": "header"})
+        w.write(record)
+    lines = path.read_text(encoding="utf-8").splitlines()
+    obs = _strict(lines[1])
+    assert isinstance(obs, dict)
+    assert obs["signals"]["imu.accel"] == [0.0, None, None] and obs["signals"]["ok"] == 2.5
+    assert obs["nonfinite"] == {"/signals/imu.accel/1": "NaN",
+                                "/signals/imu.accel/2": "-Infinity",
+                                "/signals/a~1b~0c": "Infinity", "/signals/arr/1": "NaN",
+                                "/signals/f32": "NaN"}
+    back = read_log(path).records[0]
+    assert "nonfinite" not in back
+    accel = back["signals"]["imu.accel"]
+    assert accel[0] == 0.0 and math.isnan(accel[1]) and accel[2] == -math.inf
+    assert back["signals"]["a/b~c"] == math.inf and math.isnan(back["signals"]["arr"][1])
+    assert math.isnan(back["signals"]["f32"])
+
+
+def test_a_finite_record_has_no_marks_and_a_null_stays_null(tmp_path: Path) -> None:
+    path = tmp_path / "log.jsonl"
+    with RunLogWriter(path) as w:
+        w.write({"type": "header"})
+        w.write({"type": "obs", "t": 0.0, "signals": {"x": None, "y": 1.0}})
+    assert '"nonfinite"' not in path.read_text(encoding="utf-8")
+    assert read_log(path).records[0]["signals"] == {"x": None, "y": 1.0}

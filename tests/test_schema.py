@@ -15,9 +15,11 @@ from typer.testing import CliRunner
 
 from missionlang import compiler
 from missionlang.cli.app import app
+from missionlang.resources import resource_dir, schema_path, worlds_dir
 from missionlang.schema import compose_with_behaviors, mission_schema
 
-SCHEMA_FILE = Path(__file__).resolve().parent.parent / "schemas" / "mission.schema.json"
+REPO = Path(__file__).resolve().parent.parent
+SCHEMA_FILE = REPO / "schemas" / "mission.schema.json"
 
 
 def _defs() -> dict[str, Any]:
@@ -35,13 +37,23 @@ def test_schema_id_is_versioned() -> None:
 
 
 def test_package_ships_the_default_world() -> None:
-    shipped = resources.files("missionlang").joinpath("worlds").joinpath("table_shelf.yaml")
-    assert shipped.is_file()
+    from missionlang.adapters.sim import DEFAULT_WORLD
+
+    assert (worlds_dir() / "table_shelf.yaml").is_file() and DEFAULT_WORLD.is_file()
 
 
 def test_package_ships_the_schema_file() -> None:
-    shipped = resources.files("missionlang").joinpath("schemas", "mission.schema.json")
+    # installed from a wheel the copy is package data, in a checkout the file itself
+    shipped = schema_path("mission.schema.json")
     assert json.loads(shipped.read_text("utf-8")) == json.loads(SCHEMA_FILE.read_text("utf-8"))
+
+
+def test_resources_come_from_the_package_or_else_the_checkout() -> None:
+    packaged = Path(str(resources.files("missionlang"))) / "schemas"
+    where = schema_path("mission.schema.json").parent
+    assert where == (packaged if packaged.is_dir() else REPO / "schemas")
+    with pytest.raises(KeyError):
+        resource_dir("nothing")
 
 
 @pytest.mark.parametrize(

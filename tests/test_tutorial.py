@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from _graphviz import require_dot
 from missionlang.cli.app import app
 
 REPO = Path(__file__).resolve().parents[1]
@@ -59,14 +60,18 @@ def test_the_linter_finds_first_picks_gaps_and_passes_the_reliable_one(
     assert code == 0, output
 
 
-def test_the_picture_and_the_scenario(folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_scenario(folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    code, output = _cli(folder, monkeypatch, "test", "marker_lost.yaml", "--coverage")
+    assert code == 0, output
+    assert "PASS marker_lost" in output and "NEVER" in output
+
+
+def test_the_picture(folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    require_dot()
     code, output = _cli(folder, monkeypatch, "graph", "reliable_pick.yaml", "--format", "svg",
                         "-o", "reliable_pick.svg")
     assert code == 0, output
     assert (folder / "reliable_pick.svg").read_text().lstrip().startswith("<?xml")
-    code, output = _cli(folder, monkeypatch, "test", "marker_lost.yaml", "--coverage")
-    assert code == 0, output
-    assert "PASS marker_lost" in output and "NEVER" in output
 
 
 def test_a_small_campaign(folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -60,7 +60,8 @@ RULES: Mapping[str, Rule] = {r.code: r for r in (
     Rule("L012", "bare number compared with a quantity", Severity.WARNING),
 )}
 
-DOCS_URL = "docs/lint-rules.md"
+#: Where each rule is explained (SARIF's helpUri must be an absolute URI).
+DOCS_URL = "https://github.com/missionlang/missionlang/blob/main/docs/lint-rules.md"
 _DISABLE = re.compile(r"#\s*missionlang:\s*disable=([A-Za-z0-9_,\s]+)")
 
 
@@ -557,6 +558,15 @@ def suppressed(findings: Sequence[Diagnostic]) -> list[Diagnostic]:
 
 
 # ---------------------------------------------------------------------------- SARIF
+def _artifact_uri(file: str) -> str:
+    """A file as SARIF's artifactLocation.uri: an absolute path as a file: URI, a relative one
+    as a relative reference; either percent-encoded (a space is not allowed in a URI)."""
+    from urllib.parse import quote
+
+    path = Path(file)
+    return path.as_uri() if path.is_absolute() else quote(path.as_posix())
+
+
 def render_sarif(findings: Sequence[Diagnostic], version: str) -> str:
     """A SARIF 2.1.0 log of ``findings`` (one run of missionlang lint)."""
     level = {Severity.ERROR: "error", Severity.WARNING: "warning", Severity.NOTE: "note"}
@@ -571,7 +581,7 @@ def render_sarif(findings: Sequence[Diagnostic], version: str) -> str:
         result: dict[str, object] = {
             "ruleId": d.code, "level": level[d.severity], "message": {"text": message},
             "locations": [{"physicalLocation": {
-                "artifactLocation": {"uri": Path(d.file).as_posix()},
+                "artifactLocation": {"uri": _artifact_uri(d.file)},
                 "region": {"startLine": max(1, d.line), "startColumn": max(1, d.column)}}}]}
         if d.code in index:
             result["ruleIndex"] = index[d.code]

@@ -9,8 +9,11 @@ rate, and an ``end`` record with the run summary. Each record is flushed as soon
 written, so a process killed at any moment leaves a valid prefix; :func:`read_log` drops a
 truncated last line and says so.
 
-Non-finite numbers (a sensor NaN) are written as Python's json writes them (``NaN``,
-``Infinity``), so the replay adapter gets back exactly what the adapter published.
+Every line is strict JSON (jq, Node and any JSON parser read it). A non-finite number (a sensor
+NaN) is written as ``null``, and the record says where and what it was in its ``nonfinite``
+key: JSON Pointers to ``"NaN"``, ``"Infinity"`` or ``"-Infinity"``, e.g.
+``"nonfinite": {"/signals/imu.accel": "NaN"}``. :func:`read_log` puts the floats back, so the
+replay adapter gets exactly what the adapter published.
 
 Imports nothing of missionlang (the runner turns interpreter records into dicts), so the replay
 adapter can read logs; must not import the interpreter, runner, adapters or CLI.
@@ -20,14 +23,15 @@ from __future__ import annotations
 
 import enum
 import json
+import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
 from typing import IO, Any
 
-__all__ = ["LOG_FORMAT", "RECORD_TYPES", "RunLogData", "RunLogError", "RunLogWriter",
-           "read_log"]
+__all__ = ["LOG_FORMAT", "NONFINITE_KEY", "RECORD_TYPES", "RunLogData", "RunLogError",
+           "RunLogWriter", "encode_record", "read_log"]
 
 LOG_FORMAT = 1  # bumped when a record changes shape; the replay adapter checks it
 
@@ -55,6 +59,67 @@ def _default(obj: Any) -> Any:
     return repr(obj)
 
 
+NONFINITE_KEY = "nonfinite"
+_NONFINITE_TEXT = {"NaN": math.nan, "Infinity": math.inf, "-Infinity": -math.inf}
+
+
+def _pointer_part(key: object) -> str:
+    return str(key).replace("~", "~0").replace("/", "~1")
+
+
+def _finite_copy(obj: Any, pointer: str, found: dict[str, str]) -> Any:
+    """``obj`` with every non-finite float replaced by None, its JSON Pointer noted in found."""
+    if isinstance(obj, float):
+        if math.isfinite(obj):
+            return obj
+        found[pointer] = "NaN" if math.isnan(obj) else ("Infinity" if obj > 0 else "-Infinity")
+        return None
+    if isinstance(obj, (str, int, bool)) or obj is None:
+        return obj
+    if isinstance(obj, Mapping):
+        return {str(k): _finite_copy(v, f"{pointer}/{_pointer_part(k)}", found)
+                for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_copy(v, f"{pointer}/{i}", found) for i, v in enumerate(obj)]
+    converted = _default(obj)
+    if isinstance(converted, str) and not isinstance(obj, (enum.Enum, Path)):
+        return converted
+    return _finite_copy(converted, pointer, found)
+
+
+def encode_record(record: Mapping[str, Any]) -> str:
+    """One record as one line of strict JSON (no NaN or Infinity: see the module docstring)."""
+    try:
+        return json.dumps(record, separators=(",", ":"), default=_default, allow_nan=False)
+    except ValueError:  # a non-finite float somewhere: the rare, slower path
+        found: dict[str, str] = {}
+        clean = _finite_copy(record, "", found)
+        clean[NONFINITE_KEY] = found
+        return json.dumps(clean, separators=(",", ":"), allow_nan=False)
+
+
+def _restore_nonfinite(record: dict[str, Any]) -> None:
+    marks = record.pop(NONFINITE_KEY, None)
+    if not isinstance(marks, dict):
+        return
+    for pointer, text in marks.items():
+        value = _NONFINITE_TEXT.get(text)
+        parts = [p.replace("~1", "/").replace("~0", "~") for p in str(pointer).split("/")[1:]]
+        if value is None or not parts:
+            continue
+        target: Any = record
+        try:
+            for part in parts[:-1]:
+                target = target[int(part)] if isinstance(target, list) else target[part]
+            last = parts[-1]
+            if isinstance(target, list):
+                target[int(last)] = value
+            elif isinstance(target, dict) and last in target:
+                target[last] = value
+        except (KeyError, IndexError, ValueError, TypeError):
+            continue  # a mark that points nowhere: the value stays null
+
+
 class RunLogWriter:
     """Appends records to a JSON Lines file, flushing after each one."""
 
@@ -69,7 +134,7 @@ class RunLogWriter:
             raise RunLogError(f"{self.path}: the run log is closed")
         # One write call per record, newline included: a kill leaves whole lines and at most
         # one partial last line.
-        self._file.write(json.dumps(record, separators=(",", ":"), default=_default) + "\n")
+        self._file.write(encode_record(record) + "\n")
         self._file.flush()
         self.records += 1
 
@@ -153,6 +218,8 @@ def read_log(path: str | Path) -> RunLogData:
             raise RunLogError(f"{p}:{i + 1}: not a JSON record") from None
         if not isinstance(record, dict) or not isinstance(record.get("type"), str):
             raise RunLogError(f"{p}:{i + 1}: a run-log record is a JSON object with a 'type'")
+        if NONFINITE_KEY in record:
+            _restore_nonfinite(record)
         records.append(record)
     if not records or records[0]["type"] != "header":
         raise RunLogError(f"{p}: not a missionlang run log (no header record)")

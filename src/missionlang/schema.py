@@ -1,6 +1,6 @@
 """The JSON Schema of missions: loading it, checking data against it, composing behaviors into it.
 
-Owns schemas/mission.schema.json (shipped in the wheel, read with importlib.resources), the
+Owns schemas/mission.schema.json (shipped in the wheel, found by missionlang.resources), the
 translation of jsonschema errors into diagnostics with line, column and a readable message, and
 ``compose_with_behaviors`` for editor completion of ``with:`` blocks. Imports the loader's source
 map and diagnostics only; must not import the compiler or anything later.
@@ -13,11 +13,11 @@ import json
 import re
 from collections.abc import Iterable, Mapping, Sequence
 from functools import cache
-from importlib import resources
 from typing import Any
 
 from missionlang.diagnostics import Diagnostic, did_you_mean, suggestion_hint
 from missionlang.loader import SourceMap
+from missionlang.resources import schema_path
 
 SCHEMA_FILE = "mission.schema.json"
 SCHEMA_COMMENT_PREFIX = "# yaml-language-server: $schema="
@@ -26,8 +26,7 @@ SCHEMA_COMMENT_PREFIX = "# yaml-language-server: $schema="
 @cache
 def load_schema(filename: str) -> dict[str, Any]:
     """One of the schemas shipped in the package (mission, scenario, world), parsed once."""
-    text = resources.files("missionlang").joinpath("schemas").joinpath(filename).read_text(
-        "utf-8")
+    text = schema_path(filename).read_text("utf-8")
     return json.loads(text)
 
 

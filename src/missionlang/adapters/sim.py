@@ -49,7 +49,6 @@ import math
 import random
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -74,6 +73,7 @@ from missionlang.diagnostics import MissionError, suggestion_hint
 from missionlang.estimation.contact_force import ContactForceEstimator
 from missionlang.estimation.thrust_gain import ThrustGainEstimator
 from missionlang.faults import FAULT_KINDS, Fault
+from missionlang.resources import worlds_dir
 from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue
 from missionlang.sim._body_access import space_stepper
 from missionlang.sim.adhesion import AdhesionConfig, AdhesivePayload
@@ -97,10 +97,9 @@ __all__ = ["ARM_FOLDED_RAD", "ARM_FORWARD_RAD", "ARM_START_RAD", "CAMERA_MODES",
            "SimAdapter", "SimCameraConfig", "build_space"]
 
 #: The paper's pick-and-place set-up, flown when no world file is given.
-# The shipped worlds travel inside the package (src/missionlang/worlds is a link to
-# missions/worlds, as schemas/ is), so an installed missionlang finds its default world too.
-DEFAULT_WORLD = Path(str(resources.files("missionlang").joinpath("worlds").joinpath(
-    "table_shelf.yaml")))
+# The shipped worlds travel inside the package (missionlang.resources), so an installed
+# missionlang finds its default world too.
+DEFAULT_WORLD = worlds_dir() / "table_shelf.yaml"
 
 COMMANDS: frozenset[str] = frozenset({
     "rpyt",  # {roll_rad, pitch_rad, yaw_rate_rad_s, thrust_normalised}: straight to autopilot

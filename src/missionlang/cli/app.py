@@ -11,6 +11,7 @@ from missionlang import __version__
 from missionlang.cli import (  # one module per command
     behaviors_cmd,
     campaign_cmd,
+    examples_cmd,
     graph_cmd,
     lint_cmd,
     run_cmd,
@@ -30,8 +31,7 @@ _UsageError: type[Exception] = next(c for c in typer.BadParameter.__mro__
 
 class _Group(TyperGroup):
     """The command group: a usage error (an unknown option, a missing file, a bad value) exits
-    1, as a problem in a mission file does, instead of click's 2. Asking for help with no
-    arguments is not an error and keeps click's own code."""
+    1, as a problem in a mission file does, instead of click's 2."""
 
     def make_context(self, info_name: str | None, args: list[str], parent: Any = None,
                      **extra: Any) -> Any:
@@ -39,17 +39,29 @@ class _Group(TyperGroup):
             return super().make_context(info_name, args, parent, **extra)
         except _UsageError as exc:
             raise _as_bad_input(exc) from None
+        except ValueError as exc:
+            raise _nul_byte(exc) from None
 
     def invoke(self, ctx: Any) -> Any:
         try:
             return super().invoke(ctx)
         except _UsageError as exc:
             raise _as_bad_input(exc) from None
+        except ValueError as exc:
+            raise _nul_byte(exc) from None
+
+
+def _nul_byte(exc: ValueError) -> Exception:
+    """A path argument with a NUL byte (which no file name can hold) is bad input, not a bug:
+    click and the standard library raise ValueError('embedded null byte') for it."""
+    if "null byte" not in str(exc):
+        return exc
+    bad = _UsageError("a path holds a NUL byte, which no file name can: check the argument")
+    return _as_bad_input(bad)
 
 
 def _as_bad_input(exc: Exception) -> Exception:
-    if type(exc).__name__ != "NoArgsIsHelpError":
-        exc.exit_code = USAGE_ERROR  # type: ignore[attr-defined]
+    exc.exit_code = USAGE_ERROR  # type: ignore[attr-defined]
     return exc
 
 
@@ -57,9 +69,12 @@ app = typer.Typer(
     cls=_Group,
     name="missionlang",
     help="A mission language for aerial manipulators: validate, lint, draw and run missions.",
-    no_args_is_help=True,
-    add_completion=False,
+    # bare `missionlang` prints the help and exits 0 (see _root); typer's shell completion:
+    # `missionlang --install-completion` (bash, zsh, fish, PowerShell), docs/running.md
+    invoke_without_command=True,
+    add_completion=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
 )
 
 
@@ -71,10 +86,14 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _root(
+    ctx: typer.Context,
     version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
                                           help="Print the version and exit.")] = False,
 ) -> None:
     """missionlang command line."""
+    if ctx.invoked_subcommand is None:  # bare `missionlang`: the help is what was asked for
+        typer.echo(ctx.get_help())
+        raise typer.Exit(0)
 
 
 validate_cmd.register(app)
@@ -85,6 +104,7 @@ behaviors_cmd.register(app)
 test_cmd.register(app)
 campaign_cmd.register(app)
 graph_cmd.register(app)
+examples_cmd.register(app)
 
 
 INTERNAL_ERROR = 3

@@ -1,4 +1,4 @@
-"""Helpers the command modules share: finding YAML files, reading --set options."""
+"""Helpers the command modules share: finding YAML files, telling their kinds, reading --set."""
 
 from __future__ import annotations
 
@@ -30,6 +30,24 @@ def yaml_files(paths: list[Path]) -> list[Path]:
     if not out:
         raise typer.BadParameter("no .yaml files found", param_hint="PATHS")
     return out
+
+
+def file_kind(path: Path) -> str:
+    """'world' for a simulation world (a top-level ``world`` key and no ``missionlang``),
+    'scenario' for a scenario test (a top-level ``scenario`` key and no ``missionlang``),
+    'mission' for everything else (a file that does not load is reported as a mission)."""
+    from missionlang.loader import load_file
+    from missionlang.sim.world import is_world_data
+
+    loaded = load_file(path)
+    if not loaded.ok:
+        return "mission"
+    if is_world_data(loaded.data):
+        return "world"
+    data = loaded.data
+    if isinstance(data, dict) and "scenario" in data and "missionlang" not in data:
+        return "scenario"
+    return "mission"
 
 
 def parse_sets(items: list[str]) -> dict[str, str]:

@@ -1,6 +1,6 @@
 """``missionlang lint PATH... [--strict] [--format text|json|github|sarif]``: the mission
 linter's findings (docs/lint-rules.md). A mission that does not compile is reported as
-``validate`` reports it; world files are skipped. Exit 1 when there is an error (with
+``validate`` reports it; world and scenario files are skipped. Exit 1 when there is an error (with
 ``--strict``, a warning too)."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from typing import Annotated
 
 import typer
 
-from missionlang.cli.common import existing_paths, parse_sets, yaml_files
+from missionlang.cli.common import existing_paths, file_kind, parse_sets, yaml_files
 
 
 class Format(str, Enum):
@@ -43,10 +43,8 @@ def register(app: typer.Typer) -> None:
         from missionlang.compiler import compile_file
         from missionlang.diagnostics import Severity, render_github, render_json, render_text
         from missionlang.lint import lint_mission, render_sarif, suppressed
-        from missionlang.sim.world import is_world_file
-
         overrides = parse_sets(sets or [])
-        files = [f for f in yaml_files(existing_paths(paths)) if not is_world_file(f)]
+        files = [f for f in yaml_files(existing_paths(paths)) if file_kind(f) == "mission"]
         findings = []
         for f in files:
             result = compile_file(f, overrides=overrides)

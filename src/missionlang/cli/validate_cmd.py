@@ -1,7 +1,9 @@
 """``missionlang validate PATH...``: check mission and world files and report every problem.
 
 A YAML file whose top-level mapping has the key ``world`` and not ``missionlang`` is a
-simulation world (missionlang.sim.world.is_world_data); every other file is a mission.
+simulation world (missionlang.sim.world.is_world_data), one with the key ``scenario`` is a
+scenario test (checked as ``missionlang test`` loads it, its mission included, without running
+it); every other file is a mission.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from typing import Annotated
 
 import typer
 
-from missionlang.cli.common import existing_paths, parse_sets, yaml_files
+from missionlang.cli.common import existing_paths, file_kind, parse_sets, yaml_files
 
 
 class Format(str, Enum):
@@ -34,19 +36,22 @@ def register(app: typer.Typer) -> None:
         quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print problems only.")
                          ] = False,
     ) -> None:
-        """Check mission files (YAML, schema, behaviors, params, guards, references) and
-        world files (a top-level 'world' key: schema, units, ranges, distributions)."""
+        """Check mission files (YAML, schema, behaviors, params, guards, references), world
+        files (a top-level 'world' key: schema, units, ranges, distributions) and scenario
+        files (a top-level 'scenario' key: schema, their mission, names, faults)."""
         from missionlang.compiler import compile_file
         from missionlang.diagnostics import Severity, render_github, render_json, render_text
-        from missionlang.sim.world import is_world_file, validate_world
+        from missionlang.scenario import load_scenario
+        from missionlang.sim.world import validate_world
 
         overrides = parse_sets(sets or [])
         files = yaml_files(existing_paths(paths))
         diagnostics = []
         bad_files = 0
         for f in files:
-            if is_world_file(f):
-                problems = validate_world(f)
+            kind = file_kind(f)
+            if kind != "mission":
+                problems = validate_world(f) if kind == "world" else load_scenario(f)[1]
                 diagnostics.extend(problems)
                 bad_files += bool(problems)
                 continue
