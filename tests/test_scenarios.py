@@ -220,3 +220,53 @@ def test_coverage_reports_recovery_edges_first(tmp_path: Path) -> None:
     taken = {e["id"]: e["count"] for e in cover["edges_detail"]}
     assert taken["checks#2"] == 3 and taken["interrupt#0"] == 1  # preflight_cancelled
     assert len(data["scenarios"]) == len(list(repo_scenarios.glob("*.yaml")))
+
+
+PASS_THROUGH = """\
+missionlang: 1
+name: pass_through
+adapter: kinematic
+initial: idle
+safe_state: stopped
+states:
+  idle:
+    transitions:
+      - {after: 1 s, to: flash}
+  flash:                      # entered and left in the same tick (a chain)
+    transitions:
+      - {when: "t >= 0", to: group}
+  group:                      # a composite passed through in that tick too
+    initial: inner
+    states:
+      inner:
+        transitions:
+          - {when: "t >= 0", to: done}
+  done: {final: success}
+  stopped: {final: failure}
+"""
+
+
+def test_a_state_entered_and_left_in_one_tick_counts_as_entered(tmp_path: Path) -> None:
+    """The scenario judges every entry the interpreter made, not the configuration between
+    ticks: before this, 'flash' and 'group.inner' were 'never entered'."""
+    (tmp_path / "m.yaml").write_text(PASS_THROUGH, encoding="utf-8")
+    right = tmp_path / "right.yaml"
+    right.write_text("scenario: 1\nname: right\nmission: m.yaml\nuntil: 3 s\nexpect:\n"
+                     "  - {state: flash, within: [1 s, 1 s]}\n"
+                     "  - {state: group, within: [1 s, 1 s]}\n"
+                     "  - {state: group.inner, within: [1 s, 1 s]}\n"
+                     "  - {final: success}\n", encoding="utf-8")
+    scenario, problems = load_scenario(right)
+    assert scenario is not None, problems
+    result = run_scenario(scenario)
+    assert result.passed, result.failures
+    wrong = tmp_path / "wrong.yaml"
+    wrong.write_text("scenario: 1\nname: wrong\nmission: m.yaml\nuntil: 3 s\nexpect:\n"
+                     "  - {state: flash, never: true}\n"
+                     "  - {state: group.inner, never: true}\n", encoding="utf-8")
+    scenario, problems = load_scenario(wrong)
+    assert scenario is not None, problems
+    result = run_scenario(scenario)
+    assert not result.passed
+    assert [f.split(": ", 2)[-1] for f in result.failures] == [
+        "it was entered at 1 s", "it was entered at 1 s"]

@@ -817,3 +817,31 @@ def test_plugin_actions_run_and_their_faults_are_reported(
         actions().unregister("beep")
     assert seen == [("a", "hello"), ("a", "fail")]
     assert run.leaf == "b" and [f.where for f in result.faults] == ["action"]
+
+
+# ---------------------------------------------------------------------------------- S23
+def test_s23_every_entry_and_exit_is_reported_in_order(registry: Registry[type[Behavior]]
+                                                       ) -> None:
+    run = Run("""
+    initial: a
+    states:
+      a:
+        transitions:
+          - {event: go, to: b}
+      b:
+        transitions:
+          - {when: "t >= 0", to: c}
+      c:
+        initial: c1
+        states:
+          c1:
+            transitions:
+              - {when: "t >= 0", to: d}
+      d: {}
+    """, registry)
+    assert run.results[0].moves == ((True, "a"),)  # start reports the initial entries
+    assert run.tick().moves == ()  # a quiet tick
+    result = run.tick("go")
+    assert result.moves == ((False, "a"), (True, "b"), (False, "b"), (True, "c"),
+                            (True, "c.c1"), (False, "c.c1"), (False, "c"), (True, "d"))
+    assert result.active == ("d",)

@@ -65,6 +65,9 @@ class TickResult(NamedTuple):
     faults: tuple[Fault, ...] = ()
     logs: tuple[tuple[str, str], ...] = ()  # (state that ran the log action, text)
     finished: ir.FinalKind | None = None
+    # every state entered and exited this tick, in the order it happened: (True, state) for an
+    # entry, (False, state) for an exit; start() reports the initial entries here too
+    moves: tuple[tuple[bool, str], ...] = ()
 
     @property
     def leaf(self) -> str:
@@ -172,6 +175,7 @@ class Interpreter:
         self._outcomes: list[tuple[str, str]] = []
         self._faults: list[Fault] = []
         self._logs: list[tuple[str, str]] = []
+        self._moves: list[tuple[bool, str]] = []
         self._dirty = False
         self._quiet = False  # set after each tick: may the next one take the fast path?
         self._fault_keys: set[tuple[str, str]] = set()
@@ -276,7 +280,8 @@ class Interpreter:
         return self._result(t, commands)
 
     def _dirty_records(self) -> bool:
-        return bool(self._transitions or self._outcomes or self._faults or self._logs)
+        return bool(self._transitions or self._outcomes or self._faults or self._logs
+                    or self._moves)
 
     def stop(self, t: float) -> TickResult:
         """Shut down: stop the running behavior (reason SHUTDOWN). The mission stays where it
@@ -310,13 +315,15 @@ class Interpreter:
             self._outcomes.clear()
             self._faults.clear()
             self._logs.clear()
+            self._moves.clear()
             self._dirty = False
 
     def _result(self, t: float, commands: Mapping[str, Any],
                 unhandled: tuple[str, ...] = ()) -> TickResult:
         # Whether the next tick may take the fast path: nothing queued, no behavior running,
         # nothing to merge into the signal table, nothing recorded to clear.
-        records = self._transitions or self._outcomes or self._faults or self._logs
+        records = self._transitions or self._outcomes or self._faults or self._logs \
+            or self._moves
         self._quiet = not (records or self._emitted or self._published or self._running
                            or self._finished is not None or not self._leaf or self._fault_keys)
         if self._quiet:
@@ -334,7 +341,7 @@ class Interpreter:
         self._dirty = True
         return TickResult(self._active, commands, tuple(self._transitions),
                           tuple(self._outcomes), unhandled, tuple(self._faults),
-                          tuple(self._logs), self._finished)
+                          tuple(self._logs), self._finished, tuple(self._moves))
 
     def _chain(self, t: float, fired: int = 0) -> None:
         """Fire enabled transitions until none is, at most ``max_chain`` of them in the tick
@@ -509,6 +516,7 @@ class Interpreter:
             self._stop_behavior(StopReason.PREEMPTED, t)
         state = self._states[name]
         self._run_actions(state.exit, t, name)
+        self._moves.append((False, name))
         if self._retries:
             for tid in self._retry_ids[name]:  # counters count consecutive firings of an edge
                 if tid != keep:
@@ -539,6 +547,7 @@ class Interpreter:
     def _enter(self, name: str, t: float) -> None:
         state = self._states[name]
         self._entered[name] = t
+        self._moves.append((True, name))
         self._set_leaf(name)
         if self._timers:
             for tid in self._hold_ids[name]:

@@ -336,8 +336,7 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
         observed = _observe(adapter, 0.0, base, held)
         _watch_signals(scenario.expect, 0.0, observed, bounds)
         result = interp.start(0.0, observed)
-        before: frozenset[str] = frozenset()
-        before = _record_entries(result.active, before, 0.0, entered)
+        _record_entries(result.moves, 0.0, entered)
         trace.extend((0.0, tr.source, tr.target, tr.trigger) for tr in result.transitions)
         fired.extend(tr.transition for tr in result.transitions)
         finished = result.finished
@@ -359,10 +358,11 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
             _watch_signals(scenario.expect, t, observed, bounds)
             result = interp.tick(t, observed, events)
             adapter.command(t, result.commands)
+            if result.moves:
+                _record_entries(result.moves, t, entered)
             if result.transitions:
                 trace.extend((t, tr.source, tr.target, tr.trigger) for tr in result.transitions)
                 fired.extend(tr.transition for tr in result.transitions)
-                before = _record_entries(result.active, before, t, entered)
             finished = result.finished
         interp.stop(t)
     finally:
@@ -392,12 +392,14 @@ def _observe(adapter: Any, t: float, base: Mapping[str, Any],
     return observed
 
 
-def _record_entries(active: Sequence[str], before: frozenset[str], t: float,
-                    entered: dict[str, list[float]]) -> frozenset[str]:
-    now = frozenset(active)
-    for name in now - before:
-        entered.setdefault(name, []).append(t)
-    return now
+def _record_entries(moves: Sequence[tuple[bool, str]], t: float,
+                    entered: dict[str, list[float]]) -> None:
+    """Every entry of the tick, from the interpreter's ordered entries and exits: a state
+    entered and left within one tick (a chain, an outcome at once, a composite passed
+    through) counts as entered."""
+    for is_entry, name in moves:
+        if is_entry:
+            entered.setdefault(name, []).append(t)
 
 
 def _watch_signals(expect: Sequence[Expectation], t: float, observed: Mapping[str, Any],
