@@ -52,6 +52,7 @@ from missionlang.control.acceleration import (
     TrackingReference,
     VehicleState,
     attitude_feedforward,
+    body_rates_from_rpy_rates,
 )
 from missionlang.control.config import AccelerationControllerConfig
 from missionlang.signals import SignalSpec, SignalType
@@ -73,6 +74,8 @@ __all__ = [
     "controller_param",
     "flight_publishes",
     "leg_params",
+    "prepare_flight",
+    "shared_mpc",
     "max_error_param",
     "position",
     "reference_to",
@@ -309,6 +312,34 @@ def reference_to(start: Sequence[float], start_yaw_rad: float, goal: Sequence[fl
     return rest_to_rest([*start, start_yaw_rad], [*goal, start_yaw_rad + turn], duration)
 
 
+_MPC_BY_THREAD: dict[int, MPCController] = {}
+
+
+def shared_mpc() -> MPCController:
+    """The calling thread's MPC controller, built (its CasADi functions compiled) on first use.
+    One interpreter runs one behavior at a time and ``begin`` resets the controller, so every
+    flight of a thread can share it: a flight that starts in a tick then compiles nothing."""
+    import threading
+
+    key = threading.get_ident()
+    mpc = _MPC_BY_THREAD.get(key)
+    if mpc is None:
+        from missionlang.control.mpc import MPCConfig, MPCController
+
+        mpc = _MPC_BY_THREAD[key] = MPCController(
+            MPCConfig(look_ahead_steps=MPC_LOOK_AHEAD_STEPS))
+    return mpc
+
+
+def prepare_flight(params: Mapping[str, Any]) -> None:
+    """Behavior.prepare for the behaviors that fly a ReferenceFlight: the references (numpy)
+    always, and the MPC (scipy, CasADi, its compiled model) when ``controller`` is ``mpc``."""
+    import missionlang.control.trajectory  # noqa: F401
+
+    if params.get("controller") == "mpc":
+        shared_mpc()
+
+
 class ReferenceFlight:
     """Flies one reference trajectory over (x, y, z, yaw) with the chosen controller.
 
@@ -348,9 +379,7 @@ class ReferenceFlight:
         self._errors = (0.0, 0.0, 0.0, 0.0, 0.0)
         if controller == "mpc":
             if self._mpc is None:
-                from missionlang.control.mpc import MPCConfig, MPCController
-
-                self._mpc = MPCController(MPCConfig(look_ahead_steps=MPC_LOOK_AHEAD_STEPS))
+                self._mpc = shared_mpc()
             self._mpc.reset()
             self._mpc.set_trajectory(trajectory, t)
 
@@ -459,8 +488,6 @@ class ReferenceFlight:
         last, self._last = self._last, (t, roll, pitch, yaw)
         if last is None or t <= last[0]:
             return (0.0, 0.0, 0.0)
-        from missionlang.control.mpc import body_rates_from_rpy_rates
-
         dt = t - last[0]
         return body_rates_from_rpy_rates(roll, pitch, (
             (roll - last[1]) / dt, (pitch - last[2]) / dt,

@@ -48,6 +48,7 @@ from missionlang.control.config import AccelerationControllerConfig
 from missionlang_behaviors._flight import (
     ReferenceFlight,
     position,
+    prepare_flight,
     rpyt,
     speed,
     vehicle_state,
@@ -57,6 +58,7 @@ if TYPE_CHECKING:
     from missionlang.control.trajectory import Sample
 
 __all__ = [
+    "prepare_manipulation",
     "ALIGN_GAIN_PER_S",
     "ArmGeometry",
     "CONTACT_ONSET_N",
@@ -279,6 +281,19 @@ class Plane:
     def frame(self) -> Frame:
         """The surface frame: at the centroid, heading into the surface (against the normal)."""
         return Frame(*self.centroid, math.atan2(-self.normal[1], -self.normal[0]))
+
+
+def prepare_manipulation(params: Mapping[str, Any]) -> None:
+    """Behavior.prepare for the manipulation behaviors: the flight's modules
+    (:func:`~missionlang_behaviors._flight.prepare_flight`), numpy, the poke reference and the
+    plane fit, loaded before the first tick instead of on first use inside one."""
+    import numpy  # noqa: F401
+
+    import missionlang.control.poke  # noqa: F401
+    import missionlang.control.trajectory  # noqa: F401
+    import missionlang.sim.depth  # noqa: F401
+
+    prepare_flight(params)
 
 
 def fit_surface(points: Sequence[Mapping[str, Any]], here: Sequence[float],

@@ -50,6 +50,7 @@ from missionlang_behaviors._flight import (
     ReferenceFlight,
     flight_publishes,
     position,
+    prepare_flight,
     reference_to,
 )
 
@@ -106,6 +107,13 @@ class Arm(Behavior):
     reads = ("arm.powered", "arm.joint1", "arm.joint2", "autopilot.armed", *FLIGHT_READS)
     publishes = flight_publishes("arm")
     can_block = False
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        import missionlang.control.arm  # noqa: F401
+
+        prepare_flight(params)
 
     def __init__(self) -> None:
         self._action = "fold"

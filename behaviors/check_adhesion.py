@@ -36,6 +36,7 @@ from missionlang_behaviors._manipulation import (
     SURFACE_READS,
     ForceLoop,
     contact_force,
+    prepare_manipulation,
     surface_params,
     surface_setup,
 )
@@ -72,6 +73,11 @@ class CheckAdhesion(Behavior):
                             "press.baseline (positive: held back)",
                             source="behavior:check_adhesion"),)
     can_block = False
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_manipulation(params)
 
     def __init__(self) -> None:
         self._loop = ForceLoop()

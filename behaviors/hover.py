@@ -31,6 +31,7 @@ from missionlang_behaviors._flight import (
     max_error_param,
     min_duration_param,
     position,
+    prepare_flight,
     reference_to,
     speed_param,
     target_of,
@@ -65,6 +66,11 @@ class Hover(Behavior):
     reads = FLIGHT_READS
     publishes = flight_publishes("hover")
     can_block = True
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_flight(params)
 
     @classmethod
     def blocks(cls, params: Mapping[str, Any]) -> bool:

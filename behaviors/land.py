@@ -31,6 +31,7 @@ from missionlang_behaviors._flight import (
     flight_publishes,
     max_error_param,
     position,
+    prepare_flight,
     speed_param,
 )
 
@@ -121,6 +122,13 @@ class Land(Behavior):
     reads = (*FLIGHT_READS, "autopilot.sdk_mode", "autopilot.armed")
     publishes = flight_publishes("land")
     can_block = False
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        import numpy  # noqa: F401
+
+        prepare_flight(params)
 
     def __init__(self) -> None:
         self._flight = ReferenceFlight()

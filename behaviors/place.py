@@ -44,6 +44,7 @@ from missionlang_behaviors._manipulation import (
     lost_after_param,
     marker_id_of,
     marker_param,
+    prepare_manipulation,
     servo_params,
 )
 
@@ -72,6 +73,11 @@ class Place(Behavior):
     reads = (*FLIGHT_READS, "camera.detections", "target.destination")
     publishes = flight_publishes("place")
     can_block = True
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_manipulation(params)
 
     def __init__(self) -> None:
         self._servo = FrameServo()

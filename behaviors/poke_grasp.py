@@ -44,6 +44,7 @@ from missionlang_behaviors._manipulation import (
     lost_after_param,
     marker_id_of,
     marker_param,
+    prepare_manipulation,
     servo_params,
 )
 
@@ -100,6 +101,11 @@ class PokeGrasp(Behavior):
              "arm.joint1", "arm.joint2")
     publishes = flight_publishes("poke_grasp")
     can_block = True  # pokes until the grip holds: the mission's grip timeout ends it
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_manipulation(params)
 
     def __init__(self) -> None:
         self._servo = FrameServo()

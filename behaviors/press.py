@@ -46,6 +46,7 @@ from missionlang_behaviors._manipulation import (
     SURFACE_READS,
     ForceLoop,
     contact_force,
+    prepare_manipulation,
     surface_params,
     surface_setup,
 )
@@ -83,6 +84,11 @@ class Press(Behavior):
                             "the estimate along the normal in free flight before the contact "
                             "(IMU bias, wind; 0 until measured)", source="behavior:press"))
     can_block = True
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_manipulation(params)
 
     def __init__(self) -> None:
         self._loop = ForceLoop()

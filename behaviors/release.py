@@ -29,6 +29,7 @@ from missionlang_behaviors._manipulation import (
     SURFACE_READS,
     ForceLoop,
     contact_force,
+    prepare_manipulation,
     surface_setup,
 )
 
@@ -55,6 +56,11 @@ class Release(Behavior):
     reads = (*FLIGHT_READS, *SURFACE_READS)
     publishes = ()
     can_block = False
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_manipulation(params)
 
     def __init__(self) -> None:
         self._loop = ForceLoop()

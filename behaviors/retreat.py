@@ -29,6 +29,7 @@ from missionlang_behaviors._flight import (
     flight_publishes,
     leg_params,
     position,
+    prepare_flight,
     reference_to,
 )
 from missionlang_behaviors._manipulation import surface_direction
@@ -56,6 +57,11 @@ class Retreat(Behavior):
     reads = (*FLIGHT_READS, "roi.x", "roi.y", "roi.normal_x", "roi.normal_y")
     publishes = flight_publishes("retreat")
     can_block = False
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_flight(params)
 
     def __init__(self) -> None:
         self._flight = ReferenceFlight()

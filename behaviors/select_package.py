@@ -43,6 +43,7 @@ from missionlang_behaviors._flight import (
     controller_param,
     flight_publishes,
     position,
+    prepare_flight,
     reference_to,
 )
 
@@ -113,6 +114,11 @@ class SelectPackage(Behavior):
         *flight_publishes("select_package"),
     )
     can_block = False
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_flight(params)
 
     def __init__(self) -> None:
         self._flight = ReferenceFlight()

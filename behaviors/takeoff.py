@@ -30,6 +30,7 @@ from missionlang_behaviors._flight import (
     max_error_param,
     min_duration_param,
     position,
+    prepare_flight,
     reference_to,
     speed_param,
     tolerance_param,
@@ -66,6 +67,11 @@ class Takeoff(Behavior):
     reads = (*FLIGHT_READS, "autopilot.sdk_mode", "autopilot.armed")
     publishes = flight_publishes("takeoff")
     can_block = False
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_flight(params)
 
     def __init__(self) -> None:
         self._flight = ReferenceFlight()

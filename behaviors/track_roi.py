@@ -35,6 +35,7 @@ from missionlang_behaviors._flight import (
     controller_param,
     flight_publishes,
     position,
+    prepare_flight,
     reference_to,
 )
 from missionlang_behaviors._manipulation import Plane, fit_surface, same_cloud
@@ -74,6 +75,11 @@ class TrackRoi(Behavior):
                    for name, (unit, doc) in _FIELDS.items()),
                  *flight_publishes("track_roi"))
     can_block = False
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_flight(params)
 
     def __init__(self) -> None:
         self._flight = ReferenceFlight()

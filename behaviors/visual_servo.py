@@ -39,6 +39,7 @@ from missionlang_behaviors._manipulation import (
     lost_after_param,
     marker_id_of,
     marker_param,
+    prepare_manipulation,
     servo_params,
 )
 
@@ -70,6 +71,11 @@ class VisualServo(Behavior):
              "target.destination")
     publishes = flight_publishes("visual_servo")
     can_block = True  # with hold: true
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_manipulation(params)
 
     def __init__(self) -> None:
         self._servo = FrameServo()

@@ -34,6 +34,7 @@ from missionlang_behaviors._flight import (
     flight_publishes,
     leg_params,
     position,
+    prepare_flight,
     reference_to,
     target_of,
 )
@@ -94,6 +95,11 @@ class Waypoints(Behavior):
     reads = FLIGHT_READS
     publishes = flight_publishes("waypoints")
     can_block = False
+
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load the flight's modules (and the MPC's, for controller: mpc) before a tick."""
+        prepare_flight(params)
 
     def __init__(self) -> None:
         self._flight = ReferenceFlight()

@@ -88,6 +88,15 @@ class Behavior(ABC):
         itself for some params (``hover`` with a ``duration``) says so here."""
         return cls.can_block
 
+    @classmethod
+    def prepare(cls, params: Mapping[str, Any]) -> None:
+        """Load what ``start`` and ``step`` will need with these params (compiled, SI): heavy
+        modules, compiled functions. The interpreter calls it once for each state that runs
+        the behavior, when it is built, before the mission's first tick, so that no tick
+        imports or compiles (a plugin module itself stays light: ``missionlang validate``
+        imports it). The default loads nothing."""
+        return None
+
     def start(self, ctx: BehaviorContext, params: Mapping[str, Any], t: float) -> None:
         """Called once when the state is entered, with params in SI units and the entry time."""
         return None

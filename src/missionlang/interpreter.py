@@ -199,6 +199,27 @@ class Interpreter:
         self._safe_region = frozenset(
             n for n in mission.states
             if self._safe is not None and (n == self._safe or n.startswith(self._safe + ".")))
+        self._prepare_faults: list[Fault] = []
+        self._prepare()
+
+    def _prepare(self) -> None:
+        """Load every behavior class the mission runs and let each prepare for its states'
+        params (Behavior.prepare), so that no tick imports or compiles. A class that does not
+        load is reported when its state starts, as before; a prepare that raises is a fault
+        reported by start()."""
+        for state in self._states.values():
+            if state.behavior is None:
+                continue
+            try:
+                cls = self._behavior_class(state.behavior)
+            except Exception:  # noqa: S112 - _start_behavior reports it, with its traceback
+                continue
+            try:
+                cls.prepare(state.params)
+            except Exception as exc:
+                self._prepare_faults.append(Fault(
+                    0.0, state.name, "prepare", f"behavior '{state.behavior}' raised in "
+                    f"prepare(): {type(exc).__name__}: {exc}", traceback.format_exc()))
 
     # ------------------------------------------------------------------ public
     @property
@@ -230,6 +251,7 @@ class Interpreter:
             raise RuntimeError("the interpreter has already started")
         self._started = True
         self._begin(t, signals or {}, events)
+        self._faults.extend(f._replace(t=t) for f in self._prepare_faults)
         self._enter_path(None, self.mission.initial, t)
         self._chain(t)
         return self._end_tick(t, self._take_action_commands(_EMPTY))

@@ -29,7 +29,7 @@ the runner, the adapters or the CLI.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -44,7 +44,9 @@ __all__ = [
     "Vec3",
     "VehicleState",
     "attitude_feedforward",
+    "body_rates_from_rpy_rates",
     "rotation_zyx",
+    "rpy_rates_from_body_rates",
     "rpyt_from_acceleration",
     "wrap_angle_rad",
 ]
@@ -325,3 +327,28 @@ class AccelerationController:
         elif yaw_rate < -max_rate:
             yaw_rate = -max_rate
         return RPYTCommand(roll, pitch, yaw_rate, u, kt * u)
+
+
+# -- attitude kinematics ----------------------------------------------------------------
+def rpy_rates_from_body_rates(roll_rad: float, pitch_rad: float,
+                              body_rates_rad_s: Sequence[float]) -> tuple[float, float, float]:
+    """ZYX Euler-angle rates (φ̇, θ̇, ψ̇) from the body angular velocity ω (rad/s).
+
+    φ̇ = ω_x + (ω_y sin φ + ω_z cos φ) tan θ,  θ̇ = ω_y cos φ − ω_z sin φ,
+    ψ̇ = (ω_y sin φ + ω_z cos φ) / cos θ: singular at θ = ±90°, far outside the MPC's range.
+    """
+    wx, wy, wz = body_rates_rad_s
+    sr, cr = math.sin(roll_rad), math.cos(roll_rad)
+    cp, tp = math.cos(pitch_rad), math.tan(pitch_rad)
+    a = wy * sr + wz * cr
+    return wx + a * tp, wy * cr - wz * sr, a / cp
+
+
+def body_rates_from_rpy_rates(roll_rad: float, pitch_rad: float,
+                              rpy_rates_rad_s: Sequence[float]) -> tuple[float, float, float]:
+    """The body angular velocity ω from ZYX Euler-angle rates (the inverse of
+    :func:`rpy_rates_from_body_rates`)."""
+    dr, dp, dy = rpy_rates_rad_s
+    sr, cr = math.sin(roll_rad), math.cos(roll_rad)
+    sp, cp = math.sin(pitch_rad), math.cos(pitch_rad)
+    return dr - sp * dy, cr * dp + sr * cp * dy, -sr * dp + cr * cp * dy

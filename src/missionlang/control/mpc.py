@@ -41,7 +41,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg.lapack import dposv  # type: ignore[import-untyped]
 
-from missionlang.control.acceleration import RPYTCommand, TrackingReference, VehicleState
+from missionlang.control.acceleration import (
+    RPYTCommand,
+    TrackingReference,
+    VehicleState,
+    body_rates_from_rpy_rates,
+    rpy_rates_from_body_rates,
+)
 from missionlang.control.mpc_model import (
     N_CONTROL,
     N_PARAM,
@@ -647,29 +653,8 @@ def reference_horizon(t: float, reference: TrackingReference, horizon_steps: int
     return reference_from_samples(p, v, a, yaw, yaw_rate, thrust_gain_m_s2, gravity_m_s2)
 
 
-# -- attitude kinematics ----------------------------------------------------------------
-def rpy_rates_from_body_rates(roll_rad: float, pitch_rad: float,
-                              body_rates_rad_s: Sequence[float]) -> tuple[float, float, float]:
-    """ZYX Euler-angle rates (φ̇, θ̇, ψ̇) from the body angular velocity ω (rad/s).
-
-    φ̇ = ω_x + (ω_y sin φ + ω_z cos φ) tan θ,  θ̇ = ω_y cos φ − ω_z sin φ,
-    ψ̇ = (ω_y sin φ + ω_z cos φ) / cos θ: singular at θ = ±90°, far outside the MPC's range.
-    """
-    wx, wy, wz = body_rates_rad_s
-    sr, cr = math.sin(roll_rad), math.cos(roll_rad)
-    cp, tp = math.cos(pitch_rad), math.tan(pitch_rad)
-    a = wy * sr + wz * cr
-    return wx + a * tp, wy * cr - wz * sr, a / cp
-
-
-def body_rates_from_rpy_rates(roll_rad: float, pitch_rad: float,
-                              rpy_rates_rad_s: Sequence[float]) -> tuple[float, float, float]:
-    """The body angular velocity ω from ZYX Euler-angle rates (the inverse of
-    :func:`rpy_rates_from_body_rates`)."""
-    dr, dp, dy = rpy_rates_rad_s
-    sr, cr = math.sin(roll_rad), math.cos(roll_rad)
-    sp, cp = math.sin(pitch_rad), math.cos(pitch_rad)
-    return dr - sp * dy, cr * dp + sr * cp * dy, -sr * dp + cr * cp * dy
+# -- attitude kinematics: rpy_rates_from_body_rates and body_rates_from_rpy_rates live in
+# control/acceleration.py (pure Python: the flight behaviors use them without this module)
 
 
 # -- controller -------------------------------------------------------------------------
