@@ -11,9 +11,13 @@ description: >
   (reaching_post_place_waypoint, returning). When no package is left, fold the arm and land (touchdown).
   Recovery: a lost marker or a grip that does not hold in time goes back over the table
   (reset_visual_servoing) and tries again, each at most 'pick_retries' times; a placing that
-  fails tries again 'place_retries' times; a package dropped on the way is picked again. Safety:
-  the pilot's switch takes over at any time (manual_control) and hands back to hovering, a low
-  battery lands the vehicle, losing the arm's power goes to hovering until it comes back.
+  fails tries again 'place_retries' times; a package dropped on the way is picked again; a step
+  whose retries are used up flies home and lands (giving_up). Safety: the pilot's switch takes
+  over at any time (manual_control) and hands back to hovering, a low battery lands the vehicle,
+  losing the arm's power goes to hovering until it comes back, the operator's 'land' flies home
+  and lands from any state in the air, and an abort or a failure nothing handles lands where the
+  vehicle is (emergency_touchdown). Only a run that placed every package and was not cut short
+  (no give-up, 'land', abort or low battery) ends in done (success).
   The original's quirks are fixed: no retry event is dropped (every failure has an edge and a
   bound), low battery lands, take-off respects the pilot's switch, destination markers are never
   picked, and an aborted pick releases the magnet.
@@ -47,33 +51,48 @@ params:
   place_retries: {default: 2, min: 1, description: How many times a placing starts again after a failure.}
   min_battery: {default: 30 %, unit: '%', min: 0 %, max: 100 %, description: Below this charge the vehicle lands.}
 events:
-  takeoff: Take off (when not autonomous).
-  pick: Start picking (when not autonomous).
-  land: Stop and land.
+  takeoff:
+    description: Take off (when not autonomous).
+    ignore: [launch, hovering, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
+  pick:
+    description: Start picking (when not autonomous).
+    ignore: [landed, launch, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
+  land:
+    description: Stop and land - fly back over the take-off point and land, the run unfinished.
+    ignore: [landed, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
 variables:
   placed: 0
   low_battery: false
+  cut_short: false
 initial: landed
-safe_state: touchdown
+safe_state: emergency_touchdown
 interrupts:
   - when: not autopilot.sdk_mode
     to: manual_control
-    except: [landed, manual_control, touchdown, done, aborted, landed_low_battery, landed_unfinished]
-    description: The pilot's switch takes the vehicle back in every state off the ground.
+    except: [landed, manual_control, touchdown, emergency_touchdown, done, aborted, landed_low_battery, landed_unfinished]
+    resume: true
+    description: The pilot's switch takes the vehicle back in every state off the ground; the mission goes on when the pilot hands back in the air.
   - when: battery.percent < $min_battery
     to: touchdown
-    except: [landed, touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    except: [landed, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
     do:
       - set: {low_battery: true}
       - log: low battery, landing
     description: A low battery lands the vehicle (the original only raised an ignored abort).
   - when: not arm.powered for 300 ms
     to: hovering
-    except: [landed, launch, hovering, going_home, touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    except: [landed, launch, hovering, going_home, giving_up, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    resume: true
     do:
       - release
       - log: arm power lost, hovering
-    description: Without arm power nothing can be picked or placed; hover until it is back.
+    description: Without arm power nothing can be picked or placed; hover until it is back, then go on.
+  - event: land
+    to: giving_up
+    except: [landed, going_home, giving_up, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    do:
+      - log: the operator asked to land
+    description: The operator's 'land', from every state in the air; the run ends unfinished.
 states:
   landed:
     description: On the ground, motors off; take off when the pilot has handed over.
@@ -107,8 +126,6 @@ states:
       - event: pick
         when: arm.powered and not gripper.engaged
         to: waiting_for_pick
-      - event: land
-        to: going_home
       - outcome: diverged
         to: touchdown
       - after: 2 min
@@ -118,11 +135,14 @@ states:
     behavior: select_package
     with: {groups: $groups, timeout: 3 s}
     transitions:
+      - when: var.placed >= $package_count
+        to: going_home
+        description: Every package is on its slot.
       - outcome: selected
         to: pre_pick
       - outcome: none_visible
         to: searching
-        retry: {max: 1, then: going_home}
+        retry: {max: 1, then: giving_up}
         description: None in view; look from closer once, then land (none is left).
   searching:
     description: Look for packages from a second pose, closer to and higher over the table.
@@ -145,11 +165,11 @@ states:
       - outcome: lost
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: going_home}
+        retry: {max: $pick_retries, then: giving_up}
       - after: 20 s
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: going_home}
+        retry: {max: $pick_retries, then: giving_up}
   pick:
     description: Poke the magnet onto the mating plate until the grip holds.
     behavior: poke_grasp
@@ -159,11 +179,11 @@ states:
       - outcome: lost
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: going_home}
+        retry: {max: $pick_retries, then: giving_up}
       - after: $grip_timeout
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: going_home}
+        retry: {max: $pick_retries, then: giving_up}
         description: The grip timeout (the original's grip_timeout, with a bound on retries).
   reset_visual_servoing:
     description: Let go of anything half-held and fly back over the table to look again.
@@ -192,7 +212,7 @@ states:
       - when: not gripper.engaged for 500 ms
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: going_home}
+        retry: {max: $pick_retries, then: giving_up}
         description: The package fell off the magnet; pick it again.
       - outcome: diverged
         to: hovering
@@ -216,16 +236,16 @@ states:
       - when: not gripper.engaged for 500 ms
         to: reset_visual_servoing
         recovery: true
-        retry: {max: $pick_retries, then: going_home}
+        retry: {max: $pick_retries, then: giving_up}
       - outcome: lost
         to: hovering
         recovery: true
-        retry: {max: $place_retries, then: going_home}
+        retry: {max: $place_retries, then: giving_up}
         description: The slot is out of view; hover and try again (still holding the package).
       - after: 25 s
         to: hovering
         recovery: true
-        retry: {max: $place_retries, then: going_home}
+        retry: {max: $place_retries, then: giving_up}
   place:
     description: Put the package on its slot and release it.
     behavior: place
@@ -241,11 +261,11 @@ states:
       - outcome: lost
         to: pre_place
         recovery: true
-        retry: {max: $place_retries, then: going_home}
+        retry: {max: $place_retries, then: giving_up}
       - after: $place_timeout
         to: pre_place
         recovery: true
-        retry: {max: $place_retries, then: going_home}
+        retry: {max: $place_retries, then: giving_up}
   reaching_post_place_waypoint:
     description: Back off from the shelf and up, clear of its boards and of the table.
     behavior: waypoints
@@ -279,6 +299,19 @@ states:
         to: touchdown
       - after: 30 s
         to: touchdown
+  giving_up:
+    description: A step failed too often, or the operator asked to land - fly back over the take-off point to land there; the run does not count as done.
+    enter:
+      - set: {cut_short: true}
+    behavior: goto
+    with: {x: $home_x, z: $height}
+    transitions:
+      - outcome: reached
+        to: touchdown
+      - outcome: diverged
+        to: touchdown
+      - after: 30 s
+        to: touchdown
   touchdown:
     use: lib/touchdown.yaml
     transitions:
@@ -286,10 +319,23 @@ states:
         when: var.low_battery
         to: landed_low_battery
       - outcome: done
-        when: var.placed >= $package_count
+        when: var.placed >= $package_count and not var.cut_short
         to: done
       - outcome: done
         to: landed_unfinished
+      - outcome: failed
+        to: aborted
+  emergency_touchdown:
+    description: The safe state (an abort, a failure nothing handles) - fold the arm and land where the vehicle is; the run is aborted.
+    use: lib/touchdown.yaml
+    enter:
+      - set: {cut_short: true}
+    transitions:
+      - outcome: done
+        when: var.low_battery
+        to: landed_low_battery
+      - outcome: done
+        to: aborted
       - outcome: failed
         to: aborted
   manual_control:

@@ -34,34 +34,49 @@ params:
   place_timeout: {default: 20 s, unit: s, min: 1 s, description: How long a placing may take before it starts again.}
   min_battery: {default: 30 %, unit: '%', min: 0 %, max: 100 %, description: Below this charge the vehicle lands.}
 events:
-  takeoff: Take off (when not autonomous).
-  pick: Start picking (when not autonomous).
-  land: Stop and land.
+  takeoff:
+    description: Take off (when not autonomous).
+    ignore: [launch, hovering, waiting_for_pick, searching, pre_pick, pick, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
+  pick:
+    description: Start picking (when not autonomous).
+    ignore: [landed, launch, waiting_for_pick, searching, pre_pick, pick, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
+  land:
+    description: Stop and land - fly back over the take-off point and land, the run unfinished.
+    ignore: [landed, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
 variables:
   placed: 0
   low_battery: false
   failed: false
+  cut_short: false
 initial: landed
-safe_state: touchdown
+safe_state: emergency_touchdown
 interrupts:
   - when: not autopilot.sdk_mode
     to: manual_control
-    except: [landed, manual_control, touchdown, done, aborted, landed_low_battery, landed_unfinished]
-    description: The pilot's switch takes the vehicle back in every state off the ground.
+    except: [landed, manual_control, touchdown, emergency_touchdown, done, aborted, landed_low_battery, landed_unfinished]
+    resume: true
+    description: The pilot's switch takes the vehicle back in every state off the ground; the mission goes on when the pilot hands back in the air.
   - when: battery.percent < $min_battery
     to: touchdown
-    except: [landed, touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    except: [landed, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
     do:
       - set: {low_battery: true}
       - log: low battery, landing
     description: A low battery lands the vehicle (the original only raised an ignored abort).
   - when: not arm.powered for 300 ms
     to: hovering
-    except: [landed, launch, hovering, touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    except: [landed, launch, hovering, going_home, giving_up, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    resume: true
     do:
       - release
       - log: arm power lost, hovering
-    description: Without arm power nothing can be picked or placed; hover until it is back.
+    description: Without arm power nothing can be picked or placed; hover until it is back, then go on.
+  - event: land
+    to: giving_up
+    except: [landed, going_home, giving_up, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    do:
+      - log: the operator asked to land
+    description: The operator's 'land', from every state in the air; the run ends unfinished.
 states:
   landed:
     description: On the ground, motors off; take off when the pilot has handed over.
@@ -98,8 +113,6 @@ states:
       - event: pick
         when: arm.powered and not gripper.engaged
         to: waiting_for_pick
-      - event: land
-        to: going_home
       - outcome: diverged
         to: touchdown
       - after: 2 min
@@ -109,11 +122,14 @@ states:
     behavior: select_package
     with: {groups: $groups, timeout: 3 s}
     transitions:
+      - when: var.placed >= $package_count
+        to: going_home
+        description: Every package is on its slot.
       - outcome: selected
         to: pre_pick
       - outcome: none_visible
         to: searching
-        retry: {max: 1, then: going_home}
+        retry: {max: 1, then: giving_up}
         description: None in view; look from closer once, then land (none is left).
   searching:
     description: Look for packages from a second pose, closer to and higher over the table.
@@ -247,6 +263,32 @@ states:
         to: touchdown
       - after: 30 s
         to: touchdown
+  giving_up:
+    description: No package left in view, or the operator asked to land - fly back over the take-off point to land there; the run does not count as done.
+    enter:
+      - set: {cut_short: true}
+    behavior: goto
+    with: {x: $home_x, z: $height}
+    transitions:
+      - outcome: reached
+        to: touchdown
+      - outcome: diverged
+        to: touchdown
+      - after: 30 s
+        to: touchdown
+  emergency_touchdown:
+    description: The safe state (an abort, a failure nothing handles) - fold the arm and land where the vehicle is; the run is aborted.
+    use: lib/touchdown.yaml
+    enter:
+      - set: {cut_short: true}
+    transitions:
+      - outcome: done
+        when: var.low_battery
+        to: landed_low_battery
+      - outcome: done
+        to: aborted
+      - outcome: failed
+        to: aborted
   touchdown:
     use: lib/touchdown.yaml
     transitions:
@@ -254,7 +296,7 @@ states:
         when: var.low_battery
         to: landed_low_battery
       - outcome: done
-        when: var.placed >= $package_count
+        when: var.placed >= $package_count and not var.cut_short
         to: done
       - outcome: done
         to: landed_unfinished

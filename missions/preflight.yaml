@@ -17,7 +17,9 @@ params:
   min_battery: {default: 60 %, unit: "%", description: Battery needed to start a mission.}
   settle: 500 ms
 events:
-  go: Operator confirms the mission may start.
+  go:
+    description: Operator confirms the mission may start (taken once the checks have passed; before that it is logged as unhandled, and the operator sends it again).
+    ignore: [waiting_for_handover, settling, checks]
   cancel: Operator cancels the checklist.
 initial: waiting_for_handover
 safe_state: aborted

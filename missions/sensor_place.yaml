@@ -10,7 +10,10 @@ description: >
   wall, so the estimate turns positive), then releases it and backs off (post_place), flies home
   and lands. A press that times out or a sensor that does not hold goes back to pre_place and
   tries again, at most 'retries' times. The thrust-gain estimate is frozen while pressing, so
-  the push is not absorbed into it, as the original does.
+  the push is not absorbed into it, as the original does. Leaving the wall always lets go of
+  the sensor first: the pilot's hand-back, a low battery, an abort and a lost arm power near the
+  wall go through post_place (release, back away) before flying home. Only a sensor the check
+  confirmed on the wall, in a run nothing aborted, ends in done (success).
 rate: 50 Hz
 adapter: sim
 world: worlds/wall_sensor.yaml
@@ -24,16 +27,51 @@ params:
   min_battery: {default: 30 %, unit: '%', min: 0 %, max: 100 %, description: Below this charge the vehicle lands.}
 variables:
   placed: false
+  at_wall: false
+  cut_short: false
 initial: tracking
-safe_state: going_home
+safe_state: emergency_exit
 interrupts:
   - when: not autopilot.sdk_mode
     to: manual_control
     except: [manual_control, touchdown, done, aborted, landed_without_sensor]
-    description: The pilot's switch takes the vehicle back in every state off the ground.
+    resume: true
+    description: >
+      The pilot's switch takes the vehicle back in every state off the ground; when the pilot
+      hands back the mission goes on: it lets go of the sensor if it was at the wall, and flies
+      home.
+  - event: abort
+    when: var.at_wall
+    to: post_place
+    except: [post_place, retreating, going_home, touchdown, emergency_exit, done, aborted, landed_without_sensor]
+    do:
+      - set: {cut_short: true}
+      - log: aborted at the wall, letting go of the sensor
+    description: An abort once the sensor has been at the wall lets go of it and backs away before flying home.
+  - event: abort
+    to: going_home
+    except: [post_place, retreating, going_home, touchdown, emergency_exit, done, aborted, landed_without_sensor]
+    do:
+      - set: {cut_short: true}
+    description: An abort before the wall flies home with the sensor and lands; the run does not count as done.
+  - when: not arm.powered and var.at_wall for 300 ms
+    to: post_place
+    except: [post_place, retreating, going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor]
+    do:
+      - log: arm power lost at the wall, letting go of the sensor
+    description: >
+      Without arm power nothing can be pressed or checked (the original's policy in
+      pick_place): at the wall, let go of the sensor, back away and fly home, instead of trying
+      again until the retries run out.
+  - when: not arm.powered and not var.at_wall for 300 ms
+    to: going_home
+    except: [post_place, retreating, going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor]
+    do:
+      - log: arm power lost before the wall, flying home with the sensor
+    description: Before the wall, a lost arm power flies home with the sensor and lands.
   - when: battery.percent < $min_battery
     to: going_home
-    except: [going_home, touchdown, manual_control, done, aborted, landed_without_sensor,
+    except: [going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor,
              place, checking, post_place, retreating]
     description: >
       A low battery sends the vehicle home to land. At the wall (place, checking) the states'
@@ -73,6 +111,7 @@ states:
     description: Press the sensor onto the wall until the wall pushes back.
     enter:
       - estimator: {thrust_gain: freeze, contact_force: reset}
+      - set: {at_wall: true}
     exit:
       # The freeze lasts only while the sensor is pressed or checked: whatever ends it (a low
       # battery, the pilot's switch) flies on with the estimate adapting again.
@@ -125,6 +164,8 @@ states:
         to: retreating
   retreating:
     description: Back off from the wall to a safe distance.
+    enter:
+      - set: {at_wall: false}  # post_place let go of the sensor
     behavior: retreat
     transitions:
       - outcome: done
@@ -148,15 +189,80 @@ states:
     use: lib/touchdown.yaml
     transitions:
       - outcome: done
-        when: var.placed
+        when: var.placed and not var.cut_short
         to: done
       - outcome: done
         to: landed_without_sensor
       - outcome: failed
         to: aborted
-  manual_control:
-    description: The pilot flies; when the switch returns to SDK in the air, fly home and land.
+  emergency_exit:
+    description: >
+      The safe state (a failure nothing handles; an abort while landing is reported and the
+      landing goes on): let go of the sensor and back away if the vehicle is at the wall, fly
+      home and land. The run does not count as done.
+    enter:
+      - set: {cut_short: true}
+      - estimator: {thrust_gain: default}
+    initial: leaving
+    states:
+      leaving:
+        transitions:
+          - when: var.at_wall
+            to: letting_go
+          - when: not var.at_wall
+            to: flying_home
+      letting_go:
+        behavior: release
+        transitions:
+          - outcome: released
+            to: backing_away
+          - after: 5 s
+            to: backing_away
+      backing_away:
+        enter:
+          - set: {at_wall: false}
+        behavior: retreat
+        transitions:
+          - outcome: done
+            to: flying_home
+          - outcome: diverged
+            to: flying_home
+          - after: 15 s
+            to: flying_home
+      flying_home:
+        behavior: goto
+        with: {x: $home_x, z: $height}
+        transitions:
+          - outcome: reached
+            to: landing
+          - outcome: diverged
+            to: landing
+          - after: 30 s
+            to: landing
+      landing:
+        use: lib/touchdown.yaml
+        transitions:
+          - outcome: done
+            to: on_ground
+          - outcome: failed
+            to: not_landed
+      on_ground:
+        final: success
+      not_landed:
+        final: failure
     transitions:
+      - outcome: done
+        to: aborted
+      - outcome: failed
+        to: aborted
+  manual_control:
+    description: >
+      The pilot flies; when the switch returns to SDK in the air, let go of the sensor and back
+      away if the vehicle was at the wall (the gripper would tie it to a stuck sensor), then fly
+      home and land.
+    transitions:
+      - when: autopilot.sdk_mode and pose.z > 0.5 m and var.at_wall for 1 s
+        to: post_place
       - when: autopilot.sdk_mode and pose.z > 0.5 m for 1 s
         to: going_home
       - after: 10 min

@@ -167,3 +167,111 @@ def test_a_give_up_target_that_leads_back_is_an_unbounded_loop() -> None:
     assert result.mission is not None
     (finding,) = [d for d in lint_mission(result.mission) if d.code == "L005"]
     assert "gives up to resetting, which leads back (resetting → trying)" in finding.message
+
+
+def _lint_codes(text: str) -> list[str]:
+    from missionlang.compiler import compile_text
+    from missionlang.lint import lint_mission
+
+    result = compile_text(text, name="m.yaml")
+    assert result.mission is not None, result.diagnostics
+    return [d.code for d in lint_mission(result.mission)]
+
+
+L013_BASE = """\
+missionlang: 1
+name: m
+variables:
+  aborted: false
+initial: flying
+safe_state: landing
+interrupts:
+  - event: abort
+    to: landing
+    except: [landing, on_ground, stopped]
+    do: [{set: {aborted: true}}]
+states:
+  flying:
+    transitions:
+      - after: 10 s
+        to: landing
+  landing:
+    transitions:
+      - when: GUARD for 5 s
+        to: on_ground
+      - after: 6 s
+        to: stopped
+  on_ground: {final: success}
+  stopped: {final: failure}
+"""
+
+
+@pytest.mark.parametrize(("guard", "flagged"), [
+    ("not var.aborted", False),             # the abort is recorded and checked
+    ("var.aborted == false", False),
+    ("not var.aborted and pose.z < 0.2 m", False),  # one false part is enough
+    ("not var.aborted or pose.z < 0.2 m", True),    # the signal part can still hold
+    ("pose.z < 0.2 m", True),               # nothing about the abort
+])
+def test_l013_follows_the_variables_a_safety_path_sets(guard: str, flagged: bool) -> None:
+    assert ("L013" in _lint_codes(L013_BASE.replace("GUARD", guard))) is flagged
+
+
+def test_l013_starts_from_the_values_the_mission_can_have() -> None:
+    """A give-up taken before the only transition that sets 'placed' cannot end in a success
+    that needs it, but one taken after it can."""
+    text = """\
+missionlang: 1
+name: m
+variables:
+  placed: false
+initial: a
+states:
+  a:
+    transitions:
+      - after: 1 s
+        to: b
+        retry: {max: 1, then: home}
+  b:
+    transitions:
+      - after: 1 s
+        to: a
+        do: [{set: {placed: true}}]
+      - after: 2 s
+        to: c
+  c:
+    transitions:
+      - after: 1 s
+        to: c
+        retry: {max: 1, then: home}
+  home:
+    transitions:
+      - when: var.placed
+        to: done
+      - after: 1 s
+        to: failed
+  done: {final: success}
+  failed: {final: failure}
+"""
+    result_codes = _lint_codes(text)
+    assert "L013" in result_codes  # b sets placed and leads back to a: a's give-up can succeed
+    no_way_back = text.replace("        to: a\n        do: [{set: {placed: true}}]",
+                               "        to: c\n        do: [{set: {placed: false}}]")
+    assert "L013" not in _lint_codes(no_way_back)
+
+
+def test_l014_names_the_dropping_states_and_ignore_silences_them(tmp_path: Path) -> None:
+    text = dict(((c, k), t) for c, k, t in EXAMPLES)[("L014", "fails")]
+    path = _write(tmp_path, text)
+    out = CliRunner().invoke(app, ["lint", str(path)]).output
+    assert "event 'land' is dropped silently in 2 states: 'flying', 'landing'" in out
+    ignored = text.replace("  land: Stop and land.\n",
+                           "  land: {description: Stop and land., ignore: [flying, landing]}\n")
+    assert "L014" not in CliRunner().invoke(app, ["lint", str(_write(tmp_path, ignored))]).output
+
+
+def test_an_unknown_state_in_ignore_is_located(tmp_path: Path) -> None:
+    text = dict(((c, k), t) for c, k, t in EXAMPLES)[("L014", "passes")].replace(
+        "ignore: [landing]", "ignore: [landng]")
+    out = CliRunner().invoke(app, ["validate", str(_write(tmp_path, text))]).output
+    assert "ML300" in out and "unknown state 'landng'" in out and ":6:" in out

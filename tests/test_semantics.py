@@ -596,8 +596,9 @@ def test_s17_abort_goes_to_the_safe_state(registry: Registry[type[Behavior]]) ->
     result = run.tick("abort")
     assert run.leaf == "safe" and result.transitions[0].trigger == "abort"
     assert LIFECYCLE[-1] == ("?", "stop", "preempted")
-    result = run.tick("abort")
-    assert run.leaf == "safe" and result.transitions == () and result.unhandled_events == ()
+    result = run.tick("abort")  # inside the safe state: no effect, but reported, not dropped
+    assert run.leaf == "safe" and result.transitions == ()
+    assert result.unhandled_events == ("abort",)
     run = Run(body.replace("    safe_state: safe\n", ""), registry)
     assert run.tick("abort").finished is ir.FinalKind.FAILURE
 
@@ -845,3 +846,27 @@ def test_s23_every_entry_and_exit_is_reported_in_order(registry: Registry[type[B
     assert result.moves == ((False, "a"), (True, "b"), (False, "b"), (True, "c"),
                             (True, "c.c1"), (False, "c.c1"), (False, "c"), (True, "d"))
     assert result.active == ("d",)
+
+
+def test_s6_an_event_interrupt_takes_when_as_a_condition(registry: Registry[type[Behavior]]
+                                                         ) -> None:
+    run = Run("""
+    initial: a
+    interrupts:
+      - event: go
+        when: pose.z > 1 m
+        to: b
+        except: [b]
+    states:
+      a:
+        initial: a1
+        states:
+          a1: {}
+      b: {}
+    """, registry)
+    result = run.tick("go")  # the condition is false: the event is not taken
+    assert run.leaf == "a.a1" and result.unhandled_events == ("go",)
+    result = run.tick("go", **{"pose.z": 2.0})
+    assert run.leaf == "b" and result.transitions[0].trigger == "interrupt"
+    assert result.transitions[0].event == "go" and result.unhandled_events == ()
+    assert run.tick(**{"pose.z": 2.0}).transitions == ()  # without the event nothing fires

@@ -39,7 +39,7 @@ STATE_KEYS = frozenset({"description", "behavior", "with", "use", "enter", "exit
                         "transitions", "final", "states", "initial"})
 TRANSITION_KEYS = frozenset({"event", "outcome", "when", "after", "to", "do", "recovery",
                              "retry", "description"})
-INTERRUPT_KEYS = frozenset({"when", "event", "to", "except", "do", "description"})
+INTERRUPT_KEYS = frozenset({"when", "event", "to", "except", "do", "description", "resume"})
 RETRY_KEYS = frozenset({"max", "then"})
 PARAM_LONG_KEYS = frozenset({"default", "unit", "min", "max", "description"})
 FINAL_KINDS = frozenset(k.value for k in ir.FinalKind)
@@ -248,6 +248,7 @@ class _Compiler:
         self.params_declared: dict[tuple[str, str], ir.Origin] = {}
         self.params_used: set[tuple[str, str]] = set()
         self.event_origins: dict[str, ir.Origin] = {}
+        self.pending_ignores: list[tuple[_Unit, str, str | None, list[str]]] = []
         self.variable_dims: dict[str, Dim | None] = {}  # None: a bool
 
     # ------------------------------------------------------------------ driver
@@ -285,6 +286,7 @@ class _Compiler:
             if isinstance(item, dict) and ("interrupts", i) not in root.broken
         )
         states = {q: self.state(node) for q, node in list(self.nodes.items())}
+        ignores = self.event_ignores()
         rate = self.quantity(root, data.get("rate", DEFAULT_RATE_HZ), _HERTZ, ("rate",))
         if rate is not None and rate <= 0:
             self.problems.add(root, ("rate",), "ML306", "the tick rate must be positive")
@@ -315,6 +317,7 @@ class _Compiler:
             params_declared=tuple((f, n, o) for (f, n), o in self.params_declared.items()),
             params_used=frozenset(self.params_used),
             event_origins=ir.frozen_map(self.event_origins),
+            event_ignores=ir.frozen_map(ignores),
         )
 
     # ------------------------------------------------------------------ params
@@ -640,10 +643,25 @@ class _Compiler:
         return target
 
     # ------------------------------------------------------------------ structure
-    def collect_events(self, unit: _Unit) -> None:
-        for name, text in (unit.data.get("events") or {}).items():
+    def collect_events(self, unit: _Unit, scope: str | None = None) -> None:
+        for name, spec in (unit.data.get("events") or {}).items():
+            text = spec.get("description") if isinstance(spec, dict) else spec
             self.events.setdefault(name, text if isinstance(text, str) else "")
             self.event_origins.setdefault(name, self.origin(unit, ("events", name)))
+            if isinstance(spec, dict) and spec.get("ignore"):
+                self.pending_ignores.append((unit, name, scope, list(spec["ignore"])))
+
+    def event_ignores(self) -> dict[str, frozenset[str]]:
+        """The ``ignore`` lists of the events, resolved (a sub-mission's from its own states)
+        and with every child of a listed composite."""
+        out: dict[str, set[str]] = {}
+        for unit, name, scope, refs in self.pending_ignores:
+            for i, ref in enumerate(refs):
+                q = self.resolve_ref(unit, ref, scope, ("events", name, "ignore", i))
+                if q is not None:
+                    out.setdefault(name, set()).update(
+                        n for n in self.nodes if n == q or n.startswith(q + "."))
+        return {k: frozenset(v) for k, v in out.items()}
 
     def collect_variables(self, unit: _Unit) -> None:
         """The file's ``variables:`` (each a number, a quantity or true/false); a name that
@@ -752,7 +770,7 @@ class _Compiler:
         sub.params = self.params(sub, sub.data.get("params") or {}, ("params",), bindings)
         if shown not in self.files:
             self.files.append(shown)
-        self.collect_events(sub)
+        self.collect_events(sub, node.qname)
         self.collect_variables(sub)
         node.used_file = shown
         node.children = self.build_states(sub, sub.data["states"], ("states",), node.qname,
@@ -1036,7 +1054,8 @@ class _Compiler:
         if not ok or target is None:
             return None
         return ir.Interrupt(index, target, guard, event, frozenset(excepted), actions,
-                            data.get("description", ""), self.origin(unit, path))
+                            data.get("description", ""), self.origin(unit, path),
+                            resume=bool(data.get("resume", False)))
 
     def check_event(self, unit: _Unit, event: str, path: JsonPath) -> bool:
         if event in self.events:

@@ -176,6 +176,7 @@ class Interpreter:
         self._faults: list[Fault] = []
         self._logs: list[tuple[str, str]] = []
         self._moves: list[tuple[bool, str]] = []
+        self._ignored: list[str] = []  # events consumed without effect: reported as unhandled
         self._dirty = False
         self._quiet = False  # set after each tick: may the next one take the fast path?
         self._fault_keys: set[tuple[str, str]] = set()
@@ -295,9 +296,10 @@ class Interpreter:
         return merged
 
     def _end_tick(self, t: float, commands: Mapping[str, Any]) -> TickResult:
-        if self._pending:
-            unhandled = tuple(self._pending)
+        if self._pending or self._ignored:
+            unhandled = (*self._ignored, *self._pending)
             self._pending.clear()
+            self._ignored.clear()
             return self._result(t, commands, unhandled=unhandled)
         return self._result(t, commands)
 
@@ -396,7 +398,11 @@ class Interpreter:
             self._pending.remove(ir.ABORT_EVENT)
             if self._leaf not in self._safe_region:
                 self._to_safe(t, "abort", "abort", event=ir.ABORT_EVENT)
-            return True
+                return True
+            # Inside the safe state the abort changes nothing, but it is not dropped silently:
+            # the tick reports it as unhandled (S5, S17).
+            self._ignored.append(ir.ABORT_EVENT)
+            return False
         return False
 
     def _runaway(self, t: float) -> None:
@@ -771,7 +777,7 @@ class Interpreter:
     def _interrupt_entry(self, it: ir.Interrupt) -> tuple[_Entry, frozenset[str]]:
         guard = it.guard
         entry = _Entry(
-            kind=_WHEN if guard is not None else _EVENT, owner=None, target=it.target,
+            kind=_EVENT if it.event is not None else _WHEN, owner=None, target=it.target,
             guard=guard.evaluate if guard is not None else None,
             hold_s=guard.hold_s if guard is not None else None, event=it.event, outcome=None,
             after_s=math.inf, actions=it.actions, recovery=False, retry=None,

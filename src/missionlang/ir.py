@@ -111,6 +111,7 @@ class Interrupt:
     actions: tuple[Action, ...] = ()
     description: str = ""
     origin: Origin = Origin("", 0, 0)
+    resume: bool = False  # a pause, not a safety exit: the mission goes on (lint L013)
 
 
 @dataclass(frozen=True)
@@ -182,6 +183,8 @@ class Mission:
     params_declared: tuple[tuple[str, str, Origin], ...] = ()
     params_used: frozenset[tuple[str, str]] = frozenset()
     event_origins: Mapping[str, Origin] = field(default_factory=dict)
+    # events: {NAME: {ignore: [...]}}: the states (children included) that drop it on purpose
+    event_ignores: Mapping[str, frozenset[str]] = field(default_factory=dict)
 
     def state(self, name: str) -> State:
         return self.states[name]

@@ -1,6 +1,6 @@
 """The mission linter: the recovery story checked before a mission flies (docs/lint-rules.md).
 
-Owns the rules (``RULES``: stable codes L001-L012 with their default severity and a title),
+Owns the rules (``RULES``: stable codes L001-L014 with their default severity and a title),
 :func:`lint_mission`, which runs them on a compiled :class:`~missionlang.ir.Mission` and returns
 findings as :class:`~missionlang.diagnostics.Diagnostic` records (each with a counter-example
 path from the initial state where one exists), the ``# missionlang: disable=CODE`` line
@@ -58,6 +58,8 @@ RULES: Mapping[str, Rule] = {r.code: r for r in (
     Rule("L010", "interrupt that can never fire", Severity.WARNING),
     Rule("L011", "'for' duration shorter than one tick", Severity.WARNING),
     Rule("L012", "bare number compared with a quantity", Severity.WARNING),
+    Rule("L013", "safety path that can end in success", Severity.WARNING),
+    Rule("L014", "declared event dropped silently", Severity.WARNING),
 )}
 
 #: Where each rule is explained (SARIF's helpUri must be an absolute URI).
@@ -72,6 +74,7 @@ class _Edge:
     transition: ir.Transition | None  # None for interrupts and implicit edges
     implicit: bool = False  # abort / S12 fallback to safe_state
     give_up: bool = False  # a retry's 'then' edge (it resets the counter, S16)
+    interrupt: ir.Interrupt | None = None
 
 
 class _Model:
@@ -120,17 +123,22 @@ class _Model:
         for name in chain:
             for t in self.states[name].transitions:
                 yield from self._transition_edges(t)
+        abort_handled = False
         for it in self.m.interrupts:
             if it.except_states.intersection(chain) or it.target in chain:
                 continue
-            yield _Edge(self.enter(it.target), f"interrupt {it.index}", None)
+            abort_handled |= it.event == ir.ABORT_EVENT and it.guard is None
+            yield _Edge(self.enter(it.target), f"interrupt {it.index}", None, interrupt=it)
+        abort_handled |= any(t.event == ir.ABORT_EVENT and t.guard is None
+                             for name in chain for t in self.states[name].transitions)
         safe = self.m.safe_state
         if safe is not None and safe not in chain:
             if state.behavior is not None:
                 unhandled = set(state.failure_outcomes) - self.handled_outcomes(leaf)
                 if unhandled:
                     yield _Edge(self.enter(safe), "unhandled failure", None, True)
-            yield _Edge(self.enter(safe), "abort", None, True)
+            if not abort_handled:  # S17: only an abort nothing consumes goes to safe_state
+                yield _Edge(self.enter(safe), "abort", None, True)
 
     def _transition_edges(self, t: ir.Transition) -> Iterator[_Edge]:
         yield _Edge(self.enter(t.target), _trigger_text(t), t)
@@ -199,6 +207,8 @@ def lint_mission(mission: ir.Mission, *, can_block: Mapping[str, bool] | None = 
     findings += _dead_interrupts(model, reached)
     findings += _short_holds(mission)
     findings += _bare_numbers(mission, signals)
+    findings += _safety_to_success(model, reached)
+    findings += _dropped_events(model, reached)
     findings.sort(key=lambda d: (d.file, d.line, d.column, d.code))
     return findings
 
@@ -447,6 +457,220 @@ def _dead_interrupts(model: _Model, reached: Mapping[str, object]) -> list[Diagn
             out.append(_finding("L010", it.origin, f"interrupt {it.index} (to '{it.target}') "
                                 "can never fire: every reachable state is in its 'except' list "
                                 "or inside its target", "shorten its 'except' list or remove it"))
+    return out
+
+
+_SAFETY_SEARCH_LIMIT = 20000  # (state, known variables) pairs one safety path may visit
+
+
+def _safety_starts(model: _Model, reached: Mapping[str, tuple[str, str] | None]
+                   ) -> Iterator[tuple[str, _Edge]]:
+    """(leaf, edge) for every edge that leaves the mission's work for its safety policy: an
+    interrupt that does not resume (``resume: true`` marks a pause), the built-in abort, an
+    unhandled failure and a retry's give-up."""
+    for leaf in reached:
+        for e in model.edges[leaf]:
+            if e.interrupt is not None and e.interrupt.resume:
+                continue
+            if e.interrupt is not None or e.implicit or e.give_up:
+                yield leaf, e
+
+
+def _edge_origin(model: _Model, leaf: str, e: _Edge) -> ir.Origin:
+    if e.interrupt is not None:
+        return e.interrupt.origin
+    if e.transition is not None:
+        return e.transition.origin
+    safe = model.m.safe_state
+    return model.states[safe].origin if safe is not None else model.states[leaf].origin
+
+
+def _feasible(model: _Model, leaf: str, known: Mapping[str, float | bool],
+              params: Mapping[str, object]) -> list[_Edge]:
+    """The leaf's edges that can fire on a path with these variable values: an edge whose
+    guard is false is out, and so is one behind an earlier transition of the same trigger
+    (the same outcome or event) that is sure to fire first (S3)."""
+    from missionlang.guard_facts import guard_truth
+
+    out = []
+    sure: set[tuple[str, str | None]] = set()  # (kind, outcome/event) an earlier edge takes
+    for e in model.edges[leaf]:
+        t = e.transition
+        if t is None or e.give_up:
+            if e.interrupt is not None and guard_truth(e.interrupt.guard, known, params) is False:
+                continue
+            out.append(e)
+            continue
+        key = (t.trigger.value, t.outcome if t.outcome is not None else t.event)
+        if key in sure and t.trigger in (ir.TriggerKind.OUTCOME, ir.TriggerKind.EVENT):
+            continue
+        truth = guard_truth(t.guard, known, params)
+        if truth is False:
+            continue
+        if truth is True:
+            sure.add(key)
+        out.append(e)
+    return out
+
+
+def _moved(model: _Model, src: str, dst: str) -> tuple[list[str], list[str]]:
+    """States exited (innermost first) and entered (outermost first) going from leaf src to
+    leaf dst (by their chains: a self-transition's exit and re-entry is left out)."""
+    before, after = model.chain(src), model.chain(dst)
+    exited = [s for s in before if s not in after]
+    entered = [s for s in reversed(after) if s not in before]
+    return exited, entered
+
+
+_Config = tuple[str, tuple[tuple[str, float | bool], ...]]  # (leaf, known variables)
+
+
+def _step(model: _Model, node: _Config, params: Mapping[str, object]
+          ) -> Iterator[tuple[_Edge, _Config]]:
+    """The feasible edges out of a (leaf, known variables) configuration, each with the
+    configuration it leads to (the exit, transition and entry actions applied)."""
+    from missionlang.guard_facts import apply_actions
+
+    m = model.m
+    here, facts = node
+    for e in _feasible(model, here, dict(facts), params):
+        now = dict(facts)
+        exited, entered = _moved(model, here, e.target_leaf)
+        for name in exited:
+            apply_actions(model.states[name].exit, now, m.variables)
+        do = e.interrupt.actions if e.interrupt is not None else (
+            e.transition.actions if e.transition is not None else ())
+        apply_actions(do, now, m.variables)
+        for name in entered:
+            apply_actions(model.states[name].enter, now, m.variables)
+        yield e, (e.target_leaf, tuple(sorted(now.items())))
+
+
+def _configurations(model: _Model, params: Mapping[str, object]
+                    ) -> dict[str, set[tuple[tuple[str, float | bool], ...]]] | None:
+    """Every (leaf, known variables) the mission can be in, from its start with the variables'
+    initial values; None when there are too many to list (then nothing is assumed)."""
+    from missionlang.guard_facts import apply_actions
+
+    m = model.m
+    known: dict[str, float | bool] = {name: v.value for name, v in m.variables.items()}
+    for name in reversed(model.chain(model.start)):
+        apply_actions(model.states[name].enter, known, m.variables)
+    first: _Config = (model.start, tuple(sorted(known.items())))
+    seen = {first}
+    queue = deque([first])
+    while queue:
+        node = queue.popleft()
+        for _, nxt in _step(model, node, params):
+            if nxt not in seen:
+                if len(seen) >= _SAFETY_SEARCH_LIMIT:
+                    return None
+                seen.add(nxt)
+                queue.append(nxt)
+    out: dict[str, set[tuple[tuple[str, float | bool], ...]]] = {}
+    for leaf, facts in seen:
+        out.setdefault(leaf, set()).add(facts)
+    return out
+
+
+def _safety_to_success(model: _Model, reached: Mapping[str, tuple[str, str] | None]
+                       ) -> list[Diagnostic]:
+    """L013: from each safety edge, in every configuration the mission can take it from,
+    follow the mission with the variables the path sets; a top-level ``final: success`` state
+    that can be reached is a run that was aborted or cut short and still says success."""
+    m = model.m
+    params = {k: p.value for k, p in m.params.items()}
+    configs = _configurations(model, params)
+    out: list[Diagnostic] = []
+    reported: set[tuple[str, int, int, str]] = set()
+    for leaf, start in _safety_starts(model, reached):
+        origin = _edge_origin(model, leaf, start)
+        key = (origin.file, origin.line, origin.column, start.label.split(" (")[0])
+        if key in reported:
+            continue
+        facts_here = configs.get(leaf, set()) if configs is not None else {()}
+        parents: dict[_Config, tuple[_Config, str] | None] = {}
+        queue: deque[_Config] = deque()
+        for facts in facts_here:
+            for e, nxt in _step(model, (leaf, facts), params):
+                if e is start or (e.label == start.label and e.target_leaf == start.target_leaf
+                                  and e.interrupt is start.interrupt):
+                    if nxt not in parents:
+                        parents[nxt] = None
+                        queue.append(nxt)
+        found: _Config | None = None
+        while queue and len(parents) < _SAFETY_SEARCH_LIMIT:
+            node = queue.popleft()
+            state = model.states[node[0]]
+            if state.kind is ir.StateKind.FINAL and state.parent is None:
+                if state.final is ir.FinalKind.SUCCESS:
+                    found = node
+                    break
+                continue
+            for e, nxt in _step(model, node, params):
+                if nxt not in parents:
+                    parents[nxt] = (node, e.label)
+                    queue.append(nxt)
+        if found is None:
+            continue
+        reported.add(key)
+        steps = [found[0]]
+        link = parents[found]
+        while link is not None:
+            steps.append(link[0][0])
+            link = parents[link[0]]
+        path = " → ".join([leaf, *reversed(steps)])
+        what = {"abort": "the built-in 'abort'", "unhandled failure": "an unhandled failure",
+                "unhandled 'failed'": "an unhandled 'failed'"}.get(start.label)
+        if what is None:
+            what = (f"interrupt {start.interrupt.index} (to '{start.interrupt.target}')"
+                    if start.interrupt is not None else f"the give-up of {start.label}")
+        out.append(_finding(
+            "L013", origin, f"{what} can end in the success state '{found[0]}' (path: {path})",
+            "end a safety path in a 'final: failure' state, or record it in a variable "
+            "('do: [set: {aborted: true}]') that the success transition checks "
+            "('when: not var.aborted'); an interrupt that pauses and hands back says "
+            "'resume: true'"))
+    return out
+
+
+def _dropped_events(model: _Model, reached: Mapping[str, tuple[str, str] | None]
+                    ) -> list[Diagnostic]:
+    """L014: a declared event that some reachable non-final states drop: no transition of the
+    state or its ancestors and no interrupt there takes it (an event interrupt is suspended in
+    its 'except' states and inside its target), and the event's 'ignore' list does not name
+    them."""
+    m = model.m
+    out = []
+    handled = {t.event for t in m.transitions() if t.event} | \
+        {i.event for i in m.interrupts if i.event}
+    for event, origin in m.event_origins.items():
+        if event == ir.ABORT_EVENT or event not in handled:
+            continue  # an event nothing takes anywhere is L009's
+        ignored = m.event_ignores.get(event, frozenset())
+        dropping = []
+        for leaf in reached:
+            state = model.states[leaf]
+            if state.kind is ir.StateKind.FINAL or leaf in ignored:
+                continue
+            chain = model.chain(leaf)
+            if any(t.event == event for name in chain for t in model.states[name].transitions):
+                continue
+            if any(it.event == event and not it.except_states.intersection(chain)
+                   and it.target not in chain for it in m.interrupts):
+                continue
+            dropping.append(leaf)
+        if not dropping:
+            continue
+        shown = ", ".join(f"'{s}'" for s in dropping[:6])
+        more = f" and {len(dropping) - 6} more" if len(dropping) > 6 else ""
+        out.append(_finding(
+            "L014", origin, f"event '{event}' is dropped silently in {len(dropping)} state"
+            f"{'s' * (len(dropping) != 1)}: {shown}{more} (path: "
+            f"{model.path_text(reached, dropping[0])})",
+            f"handle it from anywhere with an interrupt ('- event: {event}' under "
+            f"'interrupts:'), or list the states that drop it on purpose: "
+            f"'{event}: {{description: ..., ignore: [...]}}'"))
     return out
 
 
