@@ -598,3 +598,22 @@ def test_realtime_run_takes_wall_time(preflight: Mission) -> None:
 def test_adapter_errors_carry_hints() -> None:
     err = AdapterError("x", hint="y")
     assert err.message == "x" and err.hint == "y"
+
+
+def test_a_signal_handler_wakes_a_sleeping_realtime_clock() -> None:
+    """Ctrl-C's handler calls wake(): it only sets a flag (an Event.set there can deadlock on
+    the lock of the Event.wait it interrupts), and the sliced wait notices it at once."""
+    import signal
+
+    clock = RealTimeClock(0.5)  # the next tick is 2 s away
+    clock.start()
+    old = signal.signal(signal.SIGALRM, lambda signum, frame: clock.wake())
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 0.05)
+        began = time.monotonic()
+        clock.wait_for(1)
+        waited = time.monotonic() - began
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    assert 0.04 <= waited < 0.5

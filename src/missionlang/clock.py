@@ -12,7 +12,6 @@ must not import the interpreter, adapters or CLI.
 
 from __future__ import annotations
 
-import threading
 import time
 from collections.abc import Callable
 
@@ -29,7 +28,10 @@ class Clock:
             raise ValueError(f"the tick rate must be positive, got {rate_hz!r}")
         self.rate_hz = float(rate_hz)
         self.period_s = 1.0 / self.rate_hz
-        self._wake = threading.Event()
+        # A plain flag, not a threading.Event: wake() runs in a signal handler, and Event.set
+        # takes the lock that an Event.wait being interrupted may hold (a Ctrl-C deadlocked a
+        # real-time run that way). A flag set and read between bytecodes needs no lock.
+        self._woken = False
 
     def time_of(self, k: int) -> float:
         """Mission time of tick ``k`` in seconds. A division, not a sum: no drift."""
@@ -52,9 +54,13 @@ class Clock:
         """Return when tick ``k`` may run."""
 
     def wake(self) -> None:
-        """End any current or future wait at once (used on Ctrl-C); safe from a signal
-        handler."""
-        self._wake.set()
+        """End any current or future wait (used on Ctrl-C) within WAKE_SLICE_S; safe from a
+        signal handler: it only sets a flag."""
+        self._woken = True
+
+
+#: The longest a wake() waits for a sleeping real-time clock to notice it.
+WAKE_SLICE_S = 0.01
 
 
 class SimulatedClock(Clock):
@@ -71,9 +77,11 @@ class RealTimeClock(Clock):
 
     realtime = True
 
-    def __init__(self, rate_hz: float, *, monotonic: Callable[[], float] = time.monotonic):
+    def __init__(self, rate_hz: float, *, monotonic: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep):
         super().__init__(rate_hz)
         self._monotonic = monotonic
+        self._sleep = sleep
         self._anchor_wall = 0.0
         self._anchor_k = 0
         self.reanchored = 0  # how often the schedule slipped (for tests and reports)
@@ -86,7 +94,13 @@ class RealTimeClock(Clock):
         due = self._anchor_wall + (k - self._anchor_k) * self.period_s
         now = self._monotonic()
         if due > now:
-            self._wake.wait(due - now)
+            # In slices, so that a wake() from a signal handler ends the wait soon: a sleep
+            # resumes after a handler returns (PEP 475) and would run its whole length.
+            while not self._woken:
+                remaining = due - self._monotonic()
+                if remaining <= 0.0:
+                    break
+                self._sleep(min(remaining, WAKE_SLICE_S))
         elif now - due > self.period_s:
             self._anchor_wall, self._anchor_k = now, k
             self.reanchored += 1
