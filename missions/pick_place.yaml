@@ -60,6 +60,18 @@ events:
   land:
     description: Stop and land - fly back over the take-off point and land, the run unfinished.
     ignore: [landed, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
+  arm_power_off:
+    description: Switch the arm's motors off while the pilot flies (the original's manual-control arm command).
+    only: [manual_control]
+  arm_power_on:
+    description: Switch the arm's motors back on while the pilot flies.
+    only: [manual_control]
+  fold_arm:
+    description: Fold the arm (for landing) while the pilot flies.
+    only: [manual_control]
+  fold_arm_right_angle:
+    description: Fold the arm at a right angle (forearm down) while the pilot flies.
+    only: [manual_control]
 variables:
   placed: 0
   low_battery: false
@@ -339,8 +351,55 @@ states:
       - outcome: failed
         to: aborted
   manual_control:
-    description: The pilot flies; back to hovering when the switch returns to SDK in the air.
+    description: >
+      The pilot flies; back to hovering when the switch returns to SDK in the air. Meanwhile the
+      operator may switch the arm off and on and fold it (the original's manual-control arm
+      commands).
+    initial: piloted
+    states:
+      piloted:
+        description: The pilot flies; the arm stays where it is.
+      folding:
+        description: The operator's fold_arm.
+        behavior: arm
+        with: {action: fold}
+        transitions:
+          - outcome: done
+            to: piloted
+          - outcome: unpowered
+            to: piloted
+          - outcome: unreachable
+            to: piloted
+          - outcome: timed_out
+            to: piloted
+      folding_right_angle:
+        description: The operator's fold_arm_right_angle.
+        behavior: arm
+        with: {action: right_angle}
+        transitions:
+          - outcome: done
+            to: piloted
+          - outcome: unpowered
+            to: piloted
+          - outcome: unreachable
+            to: piloted
+          - outcome: timed_out
+            to: piloted
     transitions:
+      - event: arm_power_off
+        to: manual_control
+        do:
+          - arm_power: false
+          - log: the operator switched the arm off
+      - event: arm_power_on
+        to: manual_control
+        do:
+          - arm_power: true
+          - log: the operator switched the arm on
+      - event: fold_arm
+        to: manual_control.folding
+      - event: fold_arm_right_angle
+        to: manual_control.folding_right_angle
       - when: autopilot.sdk_mode and pose.z > 0.5 m for 1 s
         to: hovering
       - when: autopilot.sdk_mode and pose.z <= 0.5 m for 1 s

@@ -25,6 +25,19 @@ params:
   home_x: {default: 0 m, unit: m, description: Where the vehicle lands at the end (x).}
   height: {default: 1.5 m, unit: m, min: 0.8 m, max: 3 m, description: Height to fly home at.}
   min_battery: {default: 30 %, unit: '%', min: 0 %, max: 100 %, description: Below this charge the vehicle lands.}
+events:
+  arm_power_off:
+    description: Switch the arm's motors off while the pilot flies (the original's manual-control arm command).
+    only: [manual_control]
+  arm_power_on:
+    description: Switch the arm's motors back on while the pilot flies.
+    only: [manual_control]
+  fold_arm:
+    description: Fold the arm (for landing) while the pilot flies.
+    only: [manual_control]
+  fold_arm_right_angle:
+    description: Fold the arm at a right angle (forearm down) while the pilot flies.
+    only: [manual_control]
 variables:
   placed: false
   at_wall: false
@@ -259,8 +272,53 @@ states:
     description: >
       The pilot flies; when the switch returns to SDK in the air, let go of the sensor and back
       away if the vehicle was at the wall (the gripper would tie it to a stuck sensor), then fly
-      home and land.
+      home and land. Meanwhile the operator may switch the arm off and on and fold it
+      (the original's manual-control arm commands).
+    initial: piloted
+    states:
+      piloted:
+        description: The pilot flies; the arm stays where it is.
+      folding:
+        description: The operator's fold_arm.
+        behavior: arm
+        with: {action: fold}
+        transitions:
+          - outcome: done
+            to: piloted
+          - outcome: unpowered
+            to: piloted
+          - outcome: unreachable
+            to: piloted
+          - outcome: timed_out
+            to: piloted
+      folding_right_angle:
+        description: The operator's fold_arm_right_angle.
+        behavior: arm
+        with: {action: right_angle}
+        transitions:
+          - outcome: done
+            to: piloted
+          - outcome: unpowered
+            to: piloted
+          - outcome: unreachable
+            to: piloted
+          - outcome: timed_out
+            to: piloted
     transitions:
+      - event: arm_power_off
+        to: manual_control
+        do:
+          - arm_power: false
+          - log: the operator switched the arm off
+      - event: arm_power_on
+        to: manual_control
+        do:
+          - arm_power: true
+          - log: the operator switched the arm on
+      - event: fold_arm
+        to: manual_control.folding
+      - event: fold_arm_right_angle
+        to: manual_control.folding_right_angle
       - when: autopilot.sdk_mode and pose.z > 0.5 m and var.at_wall for 1 s
         to: post_place
       - when: autopilot.sdk_mode and pose.z > 0.5 m for 1 s

@@ -125,3 +125,12 @@ def test_compose_is_a_union_discriminated_on_behavior() -> None:
     assert list(v.iter_errors(mission("beta", {"x": 1})))
     # The plain schema stays untouched by composition.
     assert "behavior_params" not in mission_schema()["$defs"]
+
+
+def test_the_fast_check_does_not_take_true_for_the_version_1() -> None:
+    """fastjsonschema before 2.22.1 took true for const 1: the floor in pyproject.toml."""
+    from missionlang.schema import is_valid_fast
+
+    good = {"missionlang": 1, "name": "m", "initial": "a", "states": {"a": {"final": "success"}}}
+    assert is_valid_fast(good)
+    assert not is_valid_fast({**good, "missionlang": True})

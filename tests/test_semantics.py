@@ -870,3 +870,22 @@ def test_s6_an_event_interrupt_takes_when_as_a_condition(registry: Registry[type
     assert run.leaf == "b" and result.transitions[0].trigger == "interrupt"
     assert result.transitions[0].event == "go" and result.unhandled_events == ()
     assert run.tick(**{"pose.z": 2.0}).transitions == ()  # without the event nothing fires
+
+
+def test_s22_the_arm_power_action_sends_its_command(registry: Registry[type[Behavior]]) -> None:
+    run = Run("""
+    initial: a
+    states:
+      a:
+        transitions:
+          - event: go
+            to: b
+            do:
+              - arm_power: false
+      b:
+        enter:
+          - arm_power: true
+    """, registry)
+    result = run.tick("go")
+    assert run.leaf == "b" and result.commands == {"arm_power": True}  # the later one wins
+    assert run.tick().commands == {}  # once, in the tick the actions ran

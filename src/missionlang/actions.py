@@ -56,6 +56,10 @@ def _arm_pose_compile(arg: Any) -> tuple[float, float]:
     return convert(arg["x"], metre), convert(arg["z"], metre)
 
 
+def _arm_power_commands(arg: Any) -> Mapping[str, Any]:
+    return {"arm_power": bool(arg)}
+
+
 def _arm_pose_commands(arg: Any) -> Mapping[str, Any]:
     return {"arm_cartesian": [arg[0], arg[1]]}
 
@@ -83,6 +87,9 @@ CORE_ACTIONS: tuple[ActionSpec, ...] = (
                                "contact_force": {"enum": ["reset"]}}},
                examples=("- estimator: {thrust_gain: freeze, contact_force: reset}",),
                commands=_estimator_commands),
+    ActionSpec("arm_power", "Switch the arm's motors on (true) or off (false): the command "
+               "arm_power.", {"type": "boolean"}, examples=("- arm_power: false",),
+               commands=_arm_power_commands),
     ActionSpec("arm_pose", "Send the arm's end effector to x (down from the shoulder) and z "
                "(forward), in the arm frame, while the state's behavior flies: the command "
                "arm_cartesian [x, z]; the arm holds it until told otherwise.",

@@ -249,6 +249,7 @@ class _Compiler:
         self.params_used: set[tuple[str, str]] = set()
         self.event_origins: dict[str, ir.Origin] = {}
         self.pending_ignores: list[tuple[_Unit, str, str | None, list[str]]] = []
+        self.pending_only: list[tuple[_Unit, str, str | None, list[str]]] = []
         self.variable_dims: dict[str, Dim | None] = {}  # None: a bool
 
     # ------------------------------------------------------------------ driver
@@ -650,6 +651,8 @@ class _Compiler:
             self.event_origins.setdefault(name, self.origin(unit, ("events", name)))
             if isinstance(spec, dict) and spec.get("ignore"):
                 self.pending_ignores.append((unit, name, scope, list(spec["ignore"])))
+            if isinstance(spec, dict) and spec.get("only"):
+                self.pending_only.append((unit, name, scope, list(spec["only"])))
 
     def event_ignores(self) -> dict[str, frozenset[str]]:
         """The ``ignore`` lists of the events, resolved (a sub-mission's from its own states)
@@ -661,6 +664,13 @@ class _Compiler:
                 if q is not None:
                     out.setdefault(name, set()).update(
                         n for n in self.nodes if n == q or n.startswith(q + "."))
+        for unit, name, scope, refs in self.pending_only:
+            meant: set[str] = set()
+            for i, ref in enumerate(refs):
+                q = self.resolve_ref(unit, ref, scope, ("events", name, "only", i))
+                if q is not None:
+                    meant.update(n for n in self.nodes if n == q or n.startswith(q + "."))
+            out.setdefault(name, set()).update(n for n in self.nodes if n not in meant)
         return {k: frozenset(v) for k, v in out.items()}
 
     def collect_variables(self, unit: _Unit) -> None:
