@@ -278,6 +278,67 @@ def test_s5_events_are_consumed_and_unhandled_ones_dropped(
     assert run.tick().unhandled_events == ()  # dropped, not carried over
 
 
+def test_s5_events_are_offered_first_in_first_out(registry: Registry[type[Behavior]]) -> None:
+    body = """
+    initial: a
+    states:
+      a:
+        transitions:
+          - event: other      # first in the list, but 'go' came first
+            to: c
+          - event: go
+            to: b
+      b:
+        transitions:
+          - when: "t >= 0"    # eventless: runs to completion before the next event
+            to: b2
+      b2:
+        transitions:
+          - event: other
+            to: d
+      c: {}
+      d: {}
+    """
+    run = Run(body, registry)
+    result = run.tick("go", "other")
+    assert [(tr.source, tr.target, tr.trigger) for tr in result.transitions] == [
+        ("a", "b", "event"), ("b", "b2", "when"), ("b2", "d", "event")]
+    assert result.unhandled_events == ()
+    run = Run(body, registry)
+    result = run.tick("other", "go")  # 'other' first: a → c, then 'go' finds nothing in c
+    assert run.leaf == "c" and result.unhandled_events == ("go",)
+
+
+def test_s5_emitted_events_come_before_external_ones(registry: Registry[type[Behavior]]
+                                                     ) -> None:
+    run = Run("""
+    initial: a
+    states:
+      a:
+        enter:
+          - emit: ping
+        transitions:
+          - event: go
+            to: by_go
+          - event: ping
+            to: by_ping
+      by_go: {}
+      by_ping: {}
+    """, registry)
+    result = run.tick("go")  # ping, emitted at the start, is offered before the operator's go
+    assert run.leaf == "by_ping" and result.unhandled_events == ("go",)
+
+
+def test_s5_unhandled_events_are_reported_in_order(registry: Registry[type[Behavior]]) -> None:
+    run = Run(EVENTS, registry)
+    result = run.tick("other", "ping", "go", "other")
+    assert run.leaf == "a"  # pose.z is 0: 'go' is not taken either
+    assert result.unhandled_events == ("other", "ping", "go", "other")
+    many = tuple(["other"] * (MAX_CHAIN + 5))
+    result = run.tick(*many)  # events nothing takes do not count towards the chain bound
+    assert result.faults == () and result.unhandled_events == many
+
+
 def test_s6_when_guards_an_event(registry: Registry[type[Behavior]]) -> None:
     run = Run(EVENTS, registry)
     result = run.tick("go")

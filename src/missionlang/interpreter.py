@@ -162,7 +162,8 @@ class Interpreter:
         self._entered: dict[str, float] = {}
         self._retries: dict[str, int] = {}
         self._timers: dict[str, tuple[float, int]] = {}
-        self._pending: list[str] = []
+        self._pending: list[str] = []  # FIFO: emitted events first, then external (S5)
+        self._offer = True  # may the scan offer the first pending event (S5)?
         self._emitted: list[str] = []
         self._running: _Running | None = None
         self._finished: ir.FinalKind | None = None
@@ -334,6 +335,7 @@ class Interpreter:
             self._emitted.clear()
         if events:
             self._pending.extend(events)
+        self._offer = True
         if self._dirty:
             self._transitions.clear()
             self._outcomes.clear()
@@ -373,14 +375,16 @@ class Interpreter:
         if fired >= self.max_chain:
             self._runaway(t)
             return
+        # Transitions count towards the bound; an event that nothing takes does not (there are
+        # finitely many, each offered once).
+        start = len(self._transitions) - fired
         while self._finished is None:
             entry = self._scan(t)
             if entry is not None:
                 self._fire(entry, t)
             elif not self._settle(t):
                 return
-            fired += 1
-            if fired >= self.max_chain:
+            if len(self._transitions) - start >= self.max_chain:
                 self._runaway(t)
                 return
 
@@ -394,16 +398,22 @@ class Interpreter:
                 self._to_safe(t, "unhandled_failure",
                               f"outcome '{outcome}' of '{owner}' is not handled", outcome=outcome)
             return True  # a success outcome nobody waits for is simply dropped
-        if ir.ABORT_EVENT in self._pending:
-            self._pending.remove(ir.ABORT_EVENT)
-            if self._leaf not in self._safe_region:
-                self._to_safe(t, "abort", "abort", event=ir.ABORT_EVENT)
-                return True
-            # Inside the safe state the abort changes nothing, but it is not dropped silently:
-            # the tick reports it as unhandled (S5, S17).
-            self._ignored.append(ir.ABORT_EVENT)
+        if not self._pending:
             return False
-        return False
+        if not self._offer:
+            # The eventless transitions have run to completion since the last event: offer
+            # the next one (S5).
+            self._offer = True
+            return True
+        event = self._pending.pop(0)  # offered, and nothing took it
+        self._offer = False
+        if event == ir.ABORT_EVENT and self._leaf not in self._safe_region:
+            self._to_safe(t, "abort", "abort", event=ir.ABORT_EVENT)
+            return True
+        # Not taken (an abort inside the safe state changes nothing): reported as unhandled,
+        # never dropped silently (S5, S17); the next event waits for the eventless ones.
+        self._ignored.append(event)
+        return True
 
     def _runaway(self, t: float) -> None:
         message = (f"{self.max_chain} transitions in one tick (a cycle of eventless "
@@ -432,6 +442,7 @@ class Interpreter:
         if checks is None:
             checks = self._checks_for(leaf)
         pending = self._pending
+        current = pending[0] if pending and self._offer else None
         outcome = self._outcome
         env = self._env
         for e in checks:
@@ -452,7 +463,8 @@ class Interpreter:
                 if owner is not None and t - self._entered[owner] >= e.after_s - 1e-9:
                     return e
             elif kind == _EVENT:
-                if pending and e.event in pending and (e.guard is None or self._guard(e, env, t)):
+                if e.event == current and current is not None and (
+                        e.guard is None or self._guard(e, env, t)):
                     return e
             elif outcome is not None and outcome[0] == e.owner and outcome[1] == e.outcome:
                 if e.guard is None or self._guard(e, env, t):
@@ -497,7 +509,8 @@ class Interpreter:
             else:
                 self._retries[e.name] = count + 1
         if e.kind == _EVENT and e.event is not None:
-            self._pending.remove(e.event)
+            self._pending.pop(0)  # the offered event (S5): the next waits for the eventless
+            self._offer = False
         outcome = None
         if e.kind == _OUTCOME:
             outcome = e.outcome
