@@ -16,5 +16,7 @@ expect:
   - {state: giving_up, within: [7 s, 7.05 s]}
   - {state: pick, never: true}
   - {state: touchdown, within: [7 s, 30 s]}
+  - {sequence: [pre_pick, giving_up, touchdown, landed_unfinished]}
+  - {state: giving_up, count: 1}
   - {final_state: landed_unfinished}
   - {final: failure}

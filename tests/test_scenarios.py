@@ -270,3 +270,40 @@ def test_a_state_entered_and_left_in_one_tick_counts_as_entered(tmp_path: Path) 
     assert not result.passed
     assert [f.split(": ", 2)[-1] for f in result.failures] == [
         "it was entered at 1 s", "it was entered at 1 s"]
+
+
+def test_sequence_active_and_count_are_judged_on_the_trace(tmp_path: Path) -> None:
+    (tmp_path / "m.yaml").write_text(PASS_THROUGH, encoding="utf-8")
+
+    def run(body: str) -> list[str]:
+        path = tmp_path / "s.yaml"
+        path.write_text("scenario: 1\nname: s\nmission: m.yaml\nuntil: 3 s\nexpect:\n" + body,
+                        encoding="utf-8")
+        scenario, problems = load_scenario(path)
+        assert scenario is not None, [d.message for d in problems]
+        return [f.split(": ", 2)[-1] for f in run_scenario(scenario).failures]
+
+    assert run("  - {sequence: [idle, flash, group.inner, done]}\n"
+               "  - {sequence: [flash, done], within: [1 s, 1 s]}\n"
+               "  - {active: idle, at: 0.5 s}\n"
+               "  - {active: done, at: 1 s}\n"
+               "  - {state: flash, count: 1}\n"
+               "  - {state: idle, count: 0, within: [0.5 s, 3 s]}\n") == []
+    assert run("  - {sequence: [flash, idle]}\n"
+               "  - {active: flash, at: 1 s}\n"
+               "  - {state: flash, count: 2}\n") == [
+        "after flash, 'idle' was never entered (entered, in order: idle, flash, group, "
+        "group.inner, done)",
+        "at 1 s the active states were done",
+        "it was entered 1 time (at 1 s)"]
+
+
+def test_new_expectations_are_checked_like_the_others(tmp_path: Path) -> None:
+    (tmp_path / "m.yaml").write_text(PASS_THROUGH, encoding="utf-8")
+    path = tmp_path / "s.yaml"
+    path.write_text("scenario: 1\nname: s\nmission: m.yaml\nexpect:\n"
+                    "  - {sequence: [idle, nowhere]}\n  - {active: idle}\n", encoding="utf-8")
+    scenario, problems = load_scenario(path)
+    assert scenario is None
+    text = render_text(problems)
+    assert ":6:" in text  # {active: idle} without 'at' breaks the schema at its line

@@ -10,6 +10,7 @@ Imports the loader, schema, compiler, interpreter and adapter registry; must not
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -47,9 +48,12 @@ class Step:
 
 @dataclass(frozen=True)
 class Expectation:
-    kind: str  # entered, never, final, final_state, signal
+    kind: str  # entered, never, final, final_state, signal, sequence, active
     line: int
     state: str | None = None
+    states: tuple[str, ...] = ()  # a sequence
+    count: int | None = None  # with entered: exactly this many entries
+    at_s: float | None = None  # with active
     window: tuple[float, float] | None = None
     final: str | None = None
     signal: str | None = None
@@ -59,8 +63,15 @@ class Expectation:
 
     def describe(self) -> str:
         span = f" within [{self.window[0]:g} s, {self.window[1]:g} s]" if self.window else ""
+        if self.kind == "entered" and self.count is not None:
+            return f"state '{self.state}' is entered {self.count} time" \
+                f"{'s' * (self.count != 1)}{span}"
         if self.kind == "entered":
             return f"state '{self.state}' is entered{span}"
+        if self.kind == "sequence":
+            return f"states {' → '.join(self.states)} are entered in this order{span}"
+        if self.kind == "active":
+            return f"state '{self.state}' is active at {self.at_s:g} s"
         if self.kind == "never":
             return f"state '{self.state}' is never entered{span}"
         if self.kind == "final":
@@ -289,7 +300,17 @@ class _Checker:
         if "state" in data:
             state = self.state(data["state"], (*path, "state"))
             kind = "never" if data.get("never") else "entered"
-            return Expectation(kind, line, state=state, window=window, description=text)
+            return Expectation(kind, line, state=state, window=window, description=text,
+                               count=data.get("count") if kind == "entered" else None)
+        if "sequence" in data:
+            states = tuple(self.state(n, (*path, "sequence", j))
+                           for j, n in enumerate(data["sequence"]))
+            return Expectation("sequence", line, states=states, window=window,
+                               description=text)
+        if "active" in data:
+            state = self.state(data["active"], (*path, "active"))
+            return Expectation("active", line, state=state,
+                               at_s=self.duration(data["at"], (*path, "at")), description=text)
         if "final" in data:
             return Expectation("final", line, final=data["final"], description=text)
         if "final_state" in data:
@@ -321,6 +342,8 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
             raise
     interp = Interpreter(mission)
     entered: dict[str, list[float]] = {}
+    order: list[tuple[float, str]] = []  # every entry, in order
+    configs: list[tuple[float, frozenset[str]]] = []  # the configuration after each change
     bounds: dict[int, tuple[float, float]] = {}
     trace: list[tuple[float, str, str, str]] = []
     fired: list[str] = []
@@ -336,7 +359,8 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
         observed = _observe(adapter, 0.0, base, held)
         _watch_signals(scenario.expect, 0.0, observed, bounds)
         result = interp.start(0.0, observed)
-        _record_entries(result.moves, 0.0, entered)
+        _record_entries(result.moves, 0.0, entered, order)
+        configs.append((0.0, frozenset(result.active)))
         trace.extend((0.0, tr.source, tr.target, tr.trigger) for tr in result.transitions)
         fired.extend(tr.transition for tr in result.transitions)
         finished = result.finished
@@ -359,7 +383,8 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
             result = interp.tick(t, observed, events)
             adapter.command(t, result.commands)
             if result.moves:
-                _record_entries(result.moves, t, entered)
+                _record_entries(result.moves, t, entered, order)
+                configs.append((t, frozenset(result.active)))
             if result.transitions:
                 trace.extend((t, tr.source, tr.target, tr.trigger) for tr in result.transitions)
                 fired.extend(tr.transition for tr in result.transitions)
@@ -373,7 +398,7 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
                          final_state=interp.leaf, outcome=outcome, trace=trace,
                          expectations=len(scenario.expect), fired=fired)
     for i, e in enumerate(scenario.expect):
-        problem = _judge(e, i, entered, bounds, out)
+        problem = _judge(e, i, entered, bounds, out, order, configs)
         if problem:
             out.failures.append(f"line {e.line}: expected {e.describe()}: {problem}")
     out.passed = not out.failures
@@ -393,13 +418,14 @@ def _observe(adapter: Any, t: float, base: Mapping[str, Any],
 
 
 def _record_entries(moves: Sequence[tuple[bool, str]], t: float,
-                    entered: dict[str, list[float]]) -> None:
+                    entered: dict[str, list[float]], order: list[tuple[float, str]]) -> None:
     """Every entry of the tick, from the interpreter's ordered entries and exits: a state
     entered and left within one tick (a chain, an outcome at once, a composite passed
     through) counts as entered."""
     for is_entry, name in moves:
         if is_entry:
             entered.setdefault(name, []).append(t)
+            order.append((t, name))
 
 
 def _watch_signals(expect: Sequence[Expectation], t: float, observed: Mapping[str, Any],
@@ -415,7 +441,40 @@ def _watch_signals(expect: Sequence[Expectation], t: float, observed: Mapping[st
 
 
 def _judge(e: Expectation, i: int, entered: Mapping[str, list[float]],
-           bounds: Mapping[int, tuple[float, float]], run: ScenarioResult) -> str | None:
+           bounds: Mapping[int, tuple[float, float]], run: ScenarioResult,
+           order: Sequence[tuple[float, str]] = (),
+           configs: Sequence[tuple[float, frozenset[str]]] = ()) -> str | None:
+    if e.kind == "sequence":
+        lo, hi = e.window if e.window else (-math.inf, math.inf)
+        names = [name for t, name in order if lo - 1e-9 <= t <= hi + 1e-9]
+        k = 0
+        for name in names:
+            if k < len(e.states) and name == e.states[k]:
+                k += 1
+        if k == len(e.states):
+            return None
+        return (f"after {' → '.join(e.states[:k]) or 'the start'}, '{e.states[k]}' was "
+                "never entered" + (f" (entered, in order: {', '.join(names[:12])})"
+                                   if names else ""))
+    if e.kind == "active":
+        assert e.at_s is not None
+        now = frozenset[str]()
+        for t, config in configs:
+            if t > e.at_s + 1e-9:
+                break
+            now = config
+        if e.state in now:
+            return None
+        return f"at {e.at_s:g} s the active states were {', '.join(sorted(now)) or 'none'}"
+    if e.kind == "entered" and e.count is not None:
+        times = entered.get(e.state or "", [])
+        if e.window:
+            times = [x for x in times if e.window[0] - 1e-9 <= x <= e.window[1] + 1e-9]
+        if len(times) == e.count:
+            return None
+        shown = ", ".join(f"{x:g} s" for x in times[:8])
+        return f"it was entered {len(times)} time{'s' * (len(times) != 1)}" + \
+            (f" (at {shown})" if times else "")
     if e.kind in ("entered", "never"):
         times = entered.get(e.state or "", [])
         if e.window:
