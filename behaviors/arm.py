@@ -107,6 +107,7 @@ class Arm(Behavior):
     reads = ("arm.powered", "arm.joint1", "arm.joint2", "autopilot.armed", *FLIGHT_READS)
     publishes = flight_publishes("arm")
     can_block = False
+    needs = {"arm_power": "unpowered"}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

@@ -73,6 +73,7 @@ class CheckAdhesion(Behavior):
                             "press.baseline (positive: held back)",
                             source="behavior:check_adhesion"),)
     can_block = False
+    needs = {"arm_power": None, "sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

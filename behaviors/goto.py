@@ -65,6 +65,7 @@ class Goto(Behavior):
     reads = FLIGHT_READS
     publishes = flight_publishes("goto")
     can_block = False
+    needs = {"sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

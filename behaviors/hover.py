@@ -66,6 +66,7 @@ class Hover(Behavior):
     reads = FLIGHT_READS
     publishes = flight_publishes("hover")
     can_block = True
+    needs = {"sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

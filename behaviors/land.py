@@ -122,6 +122,7 @@ class Land(Behavior):
     reads = (*FLIGHT_READS, "autopilot.sdk_mode", "autopilot.armed")
     publishes = flight_publishes("land")
     can_block = False
+    needs = {"sdk_mode": "manual"}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

@@ -73,6 +73,7 @@ class Place(Behavior):
     reads = (*FLIGHT_READS, "camera.detections", "target.destination")
     publishes = flight_publishes("place")
     can_block = True
+    needs = {"marker": "lost", "arm_power": None, "sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

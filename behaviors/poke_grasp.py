@@ -101,6 +101,7 @@ class PokeGrasp(Behavior):
              "arm.joint1", "arm.joint2")
     publishes = flight_publishes("poke_grasp")
     can_block = True  # pokes until the grip holds: the mission's grip timeout ends it
+    needs = {"marker": "lost", "arm_power": None, "sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

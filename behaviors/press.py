@@ -84,6 +84,7 @@ class Press(Behavior):
                             "the estimate along the normal in free flight before the contact "
                             "(IMU bias, wind; 0 until measured)", source="behavior:press"))
     can_block = True
+    needs = {"arm_power": None, "sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

@@ -56,6 +56,7 @@ class Release(Behavior):
     reads = (*FLIGHT_READS, *SURFACE_READS)
     publishes = ()
     can_block = False
+    needs = {"sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

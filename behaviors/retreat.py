@@ -57,6 +57,7 @@ class Retreat(Behavior):
     reads = (*FLIGHT_READS, "roi.x", "roi.y", "roi.normal_x", "roi.normal_y")
     publishes = flight_publishes("retreat")
     can_block = False
+    needs = {"sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

@@ -114,6 +114,7 @@ class SelectPackage(Behavior):
         *flight_publishes("select_package"),
     )
     can_block = False
+    needs = {"marker": "none_visible", "sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

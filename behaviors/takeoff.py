@@ -67,6 +67,7 @@ class Takeoff(Behavior):
     reads = (*FLIGHT_READS, "autopilot.sdk_mode", "autopilot.armed")
     publishes = flight_publishes("takeoff")
     can_block = False
+    needs = {"sdk_mode": "manual"}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

@@ -75,6 +75,7 @@ class TrackRoi(Behavior):
                    for name, (unit, doc) in _FIELDS.items()),
                  *flight_publishes("track_roi"))
     can_block = False
+    needs = {"depth": "lost", "sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

@@ -71,6 +71,7 @@ class VisualServo(Behavior):
              "target.destination")
     publishes = flight_publishes("visual_servo")
     can_block = True  # with hold: true
+    needs = {"marker": "lost", "sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

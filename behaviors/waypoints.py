@@ -95,6 +95,7 @@ class Waypoints(Behavior):
     reads = FLIGHT_READS
     publishes = flight_publishes("waypoints")
     can_block = False
+    needs = {"sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:

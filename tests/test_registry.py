@@ -135,6 +135,19 @@ def test_register_checks_the_class() -> None:
     with pytest.raises(RegistryError):
         reg.register(object)  # type: ignore[arg-type]
 
+    class UnknownResource(Tmp):
+        name = "unknown_resource"
+        needs = {"coffee": None}
+
+    class UndeclaredOutcome(Tmp):
+        name = "undeclared_outcome"
+        needs = {"arm_power": "unpowered"}  # not among its failure_outcomes
+
+    with pytest.raises(RegistryError, match="'coffee', which is not a resource"):
+        reg.register(UnknownResource)
+    with pytest.raises(RegistryError, match="outcome 'unpowered', which is not one of"):
+        reg.register(UndeclaredOutcome)
+
 
 def test_builtins_come_through_entry_points() -> None:
     entry = behaviors().entry("wait")

@@ -67,6 +67,17 @@ class BehaviorContext(Protocol):
     def state(self) -> str: ...
 
 
+#: The resources a behavior may need (:attr:`Behavior.needs`), each with the standard signal
+#: that says whether it is there (lint rule L015).
+RESOURCES: Mapping[str, str] = {
+    "arm_power": "arm.powered",
+    "marker": "camera.markers_visible",
+    "gripper": "gripper.engaged",
+    "depth": "depth.points",
+    "sdk_mode": "autopilot.sdk_mode",
+}
+
+
 class Behavior(ABC):
     """Base class of behavior plugins. Subclasses set the class attributes and the lifecycle."""
 
@@ -80,6 +91,10 @@ class Behavior(ABC):
     publishes: ClassVar[tuple[SignalSpec, ...]] = ()
     # True when the behavior can run forever without an outcome (it needs a timeout edge).
     can_block: ClassVar[bool] = True
+    # What it cannot work without (RESOURCES), each with the failure outcome by which it reports
+    # losing it, or None when it does not notice: then the mission must, with a guard or an
+    # interrupt on the resource's signal (lint rule L015).
+    needs: ClassVar[Mapping[str, str | None]] = {}
 
     @classmethod
     def blocks(cls, params: Mapping[str, Any]) -> bool:

@@ -1,6 +1,6 @@
 """The mission linter: the recovery story checked before a mission flies (docs/lint-rules.md).
 
-Owns the rules (``RULES``: stable codes L001-L014 with their default severity and a title),
+Owns the rules (``RULES``: stable codes L001-L015 with their default severity and a title),
 :func:`lint_mission`, which runs them on a compiled :class:`~missionlang.ir.Mission` and returns
 findings as :class:`~missionlang.diagnostics.Diagnostic` records (each with a counter-example
 path from the initial state where one exists), the ``# missionlang: disable=CODE`` line
@@ -60,6 +60,7 @@ RULES: Mapping[str, Rule] = {r.code: r for r in (
     Rule("L012", "bare number compared with a quantity", Severity.WARNING),
     Rule("L013", "safety path that can end in success", Severity.WARNING),
     Rule("L014", "declared event dropped silently", Severity.WARNING),
+    Rule("L015", "needed resource lost with no way out", Severity.WARNING),
 )}
 
 #: Where each rule is explained (SARIF's helpUri must be an absolute URI).
@@ -184,7 +185,9 @@ def _trigger_text(t: ir.Transition) -> str:
 
 
 def lint_mission(mission: ir.Mission, *, can_block: Mapping[str, bool] | None = None,
-                 signals: SignalCatalogue | None = None) -> list[Diagnostic]:
+                 signals: SignalCatalogue | None = None,
+                 needs: Mapping[str, Mapping[str, str | None]] | None = None
+                 ) -> list[Diagnostic]:
     """Every finding of every rule on ``mission``, in file and line order. ``can_block`` maps
     a state's name to whether its behavior can run forever with its params (default: each
     behavior class's ``blocks(params)``, from the behavior registry); ``signals`` is the
@@ -209,6 +212,7 @@ def lint_mission(mission: ir.Mission, *, can_block: Mapping[str, bool] | None = 
     findings += _bare_numbers(mission, signals)
     findings += _safety_to_success(model, reached)
     findings += _dropped_events(model, reached)
+    findings += _lost_resources(model, reached, _needs(mission) if needs is None else needs)
     findings.sort(key=lambda d: (d.file, d.line, d.column, d.code))
     return findings
 
@@ -735,6 +739,63 @@ def _can_block(mission: ir.Mission) -> dict[str, bool]:
             out[state.name] = bool(registry.get(state.behavior).blocks(state.params))
         except Exception:  # a broken plugin: the compiler has reported it
             continue
+    return out
+
+
+def _needs(mission: ir.Mission) -> dict[str, Mapping[str, str | None]]:
+    """Each behavior state's Behavior.needs (resource -> the outcome that reports its loss)."""
+    from missionlang.registry import behaviors
+
+    registry = behaviors()
+    out: dict[str, Mapping[str, str | None]] = {}
+    for state in mission.states.values():
+        if state.behavior is None:
+            continue
+        try:
+            out[state.name] = dict(getattr(registry.get(state.behavior), "needs", {}) or {})
+        except Exception:  # a broken plugin: the compiler has reported it
+            continue
+    return out
+
+
+def _lost_resources(model: _Model, reached: Mapping[str, tuple[str, str] | None],
+                    needs: Mapping[str, Mapping[str, str | None]]) -> list[Diagnostic]:
+    """L015: a state whose behavior needs a resource (arm power, the marker in view, the
+    gripper, depth, the autopilot's SDK mode) must have a way out when it is lost: a guard on
+    the resource's signal among its transitions (or an enclosing state's), an interrupt there
+    whose guard reads the signal, or a handled failure outcome by which the behavior reports
+    the loss."""
+    from missionlang.behavior import RESOURCES
+
+    out = []
+    for leaf in reached:
+        state = model.states[leaf]
+        wanted = needs.get(leaf, {})
+        if not wanted:
+            continue
+        chain = model.chain(leaf)
+        guards = [t.guard for name in chain for t in model.states[name].transitions
+                  if t.guard is not None]
+        guards += [it.guard for it in model.m.interrupts if it.guard is not None
+                   and not it.except_states.intersection(chain) and it.target not in chain]
+        handled = model.handled_outcomes(leaf)
+        missing = []
+        for resource, outcome in wanted.items():
+            signal = RESOURCES.get(resource)
+            if signal is None:
+                continue
+            if outcome is not None and outcome in handled:
+                continue
+            if any(signal in g.signals for g in guards):
+                continue
+            missing.append((resource, signal, outcome))
+        for resource, signal, outcome in missing:
+            how = f"handle its outcome '{outcome}', or " if outcome else ""
+            out.append(_finding(
+                "L015", state.origin, f"state '{leaf}' runs '{state.behavior}', which needs "
+                f"{resource.replace('_', ' ')} ({signal}), and nothing takes it away when that "
+                f"is lost (path: {model.path_text(reached, leaf)})",
+                f"{how}add a transition or an interrupt on '{signal}' that applies there"))
     return out
 
 

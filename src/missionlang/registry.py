@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from importlib import metadata
 from typing import Any, Generic, TypeVar
 
-from missionlang.behavior import Behavior
+from missionlang.behavior import RESOURCES, Behavior
 from missionlang.diagnostics import suggestion_hint
 
 BEHAVIOR_GROUP = "missionlang.behaviors"
@@ -159,6 +159,16 @@ def _check_behavior_class(obj: Any) -> str | None:
     overlap = set(obj.success_outcomes) & set(obj.failure_outcomes)
     if overlap:
         return f"outcomes {sorted(overlap)} are declared both as success and as failure"
+    needs = getattr(obj, "needs", {})
+    if not isinstance(needs, Mapping):
+        return f"its 'needs' must be a mapping, got {type(needs).__name__}"
+    for resource, outcome in needs.items():
+        if resource not in RESOURCES:
+            return (f"its 'needs' names '{resource}', which is not a resource "
+                    f"(known: {', '.join(RESOURCES)})")
+        if outcome is not None and outcome not in obj.failure_outcomes:
+            return (f"its 'needs' reports the loss of '{resource}' with outcome '{outcome}', "
+                    "which is not one of its failure_outcomes")
     return None
 
 
