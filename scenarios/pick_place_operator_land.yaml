@@ -18,5 +18,7 @@ expect:
   - {state: touchdown, within: [7 s, 30 s]}
   - {sequence: [pre_pick, giving_up, touchdown, landed_unfinished]}
   - {state: giving_up, count: 1}
+  - {signal: var.cut_short, max: 0, within: [0 s, 6.9 s]}
+  - {signal: var.cut_short, min: 1, within: [7.1 s, 60 s]}
   - {final_state: landed_unfinished}
   - {final: failure}

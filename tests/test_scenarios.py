@@ -307,3 +307,28 @@ def test_new_expectations_are_checked_like_the_others(tmp_path: Path) -> None:
     assert scenario is None
     text = render_text(problems)
     assert ":6:" in text  # {active: idle} without 'at' breaks the schema at its line
+
+
+def test_signal_bounds_read_variables_and_behavior_signals(tmp_path: Path) -> None:
+    mission = PASS_THROUGH.replace(
+        "name: pass_through\n", "name: pass_through\nvariables:\n  n: 0\n").replace(
+        "      - {after: 1 s, to: flash}\n",
+        "      - {after: 1 s, to: flash, do: [{set: {n: 5}}]}\n")
+    (tmp_path / "m.yaml").write_text(mission, encoding="utf-8")
+
+    def failures(body: str) -> list[str]:
+        path = tmp_path / "s.yaml"
+        path.write_text("scenario: 1\nname: s\nmission: m.yaml\nuntil: 3 s\nexpect:\n" + body,
+                        encoding="utf-8")
+        scenario, problems = load_scenario(path)
+        assert scenario is not None, [d.message for d in problems]
+        return [f.split(": ", 2)[-1] for f in run_scenario(scenario).failures]
+
+    assert failures("  - {signal: var.n, max: 0, within: [0 s, 0.9 s]}\n"
+                    "  - {signal: var.n, min: 5, within: [1 s, 3 s]}\n") == []
+    assert failures("  - {signal: var.n, max: 4}\n") == ["it went up to 5"]
+    path = tmp_path / "bad.yaml"
+    path.write_text("scenario: 1\nname: s\nmission: m.yaml\nexpect:\n"
+                    "  - {signal: var.m, max: 1}\n", encoding="utf-8")
+    scenario, problems = load_scenario(path)
+    assert scenario is None and "unknown signal 'var.m'" in render_text(problems)

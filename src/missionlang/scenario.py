@@ -214,11 +214,31 @@ class _Checker:
                 hint=suggestion_hint(name, shorts, "states")))
         return name
 
-    def signal(self, name: str, path: tuple[Any, ...], key: bool = False) -> None:
-        if name not in STANDARD_SIGNALS:
+    def signal(self, name: str, path: tuple[Any, ...], key: bool = False,
+               readable: bool = False) -> None:
+        """A signal the scenario sets (an adapter's), or with ``readable`` one it bounds: also
+        a mission variable (var.NAME) or a signal a behavior of the mission publishes."""
+        known = set(STANDARD_SIGNALS)
+        if readable:
+            known |= self.readable()
+        if name not in known:
             self.problems.append(self.source.diagnostic(
                 path, "ML401", f"unknown signal '{name}'", key=key,
-                hint=suggestion_hint(name, STANDARD_SIGNALS, "signals")))
+                hint=suggestion_hint(name, known, "signals")))
+
+    def readable(self) -> set[str]:
+        from missionlang.registry import behaviors
+
+        out = {f"var.{v}" for v in self.mission.variables}
+        registry = behaviors()
+        for state in self.mission.states.values():
+            if state.behavior is None:
+                continue
+            try:
+                out.update(spec.name for spec in registry.get(state.behavior).publishes)
+            except Exception:  # noqa: S112 - the compiler has reported a broken plugin
+                continue
+        return out
 
     def step(self, i: int, data: Mapping[str, Any]) -> Step:
         path: tuple[Any, ...] = ("timeline", i)
@@ -316,7 +336,7 @@ class _Checker:
         if "final_state" in data:
             state = self.state(data["final_state"], (*path, "final_state"))
             return Expectation("final_state", line, state=state, description=text)
-        self.signal(data["signal"], (*path, "signal"))
+        self.signal(data["signal"], (*path, "signal"), readable=True)
         return Expectation("signal", line, signal=data["signal"], window=window,
                            minimum=data.get("min"), maximum=data.get("max"), description=text)
 
@@ -357,8 +377,9 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     t = 0.0
     try:
         observed = _observe(adapter, 0.0, base, held)
-        _watch_signals(scenario.expect, 0.0, observed, bounds)
         result = interp.start(0.0, observed)
+        # bounds read the tick's whole table: observations, behaviors' signals, var.*
+        _watch_signals(scenario.expect, 0.0, interp.signal_table, bounds)
         _record_entries(result.moves, 0.0, entered, order)
         configs.append((0.0, frozenset(result.active)))
         trace.extend((0.0, tr.source, tr.target, tr.trigger) for tr in result.transitions)
@@ -379,8 +400,8 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
                     else:
                         held[name] = (value, step.until_s)
             observed = _observe(adapter, t, base, held)
-            _watch_signals(scenario.expect, t, observed, bounds)
             result = interp.tick(t, observed, events)
+            _watch_signals(scenario.expect, t, interp.signal_table, bounds)
             adapter.command(t, result.commands)
             if result.moves:
                 _record_entries(result.moves, t, entered, order)
@@ -435,7 +456,10 @@ def _watch_signals(expect: Sequence[Expectation], t: float, observed: Mapping[st
             continue
         if e.window and not (e.window[0] - 1e-9 <= t <= e.window[1] + 1e-9):
             continue
-        value = float(observed[e.signal])
+        try:
+            value = float(observed[e.signal])
+        except (TypeError, ValueError):  # not a number (a list of points, None): not bounded
+            continue
         lo, hi = bounds.get(i, (value, value))
         bounds[i] = (min(lo, value), max(hi, value))
 
