@@ -150,3 +150,26 @@ def test_the_installed_command_runs(repo: Path) -> None:
                           text=True, timeout=60)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_unwritable_outputs_are_bad_input_and_lose_nothing(tmp_path: Path) -> None:
+    """schema -o and test -o: a missing folder, a folder, a full disk (/dev/full) are exit 1
+    with the reason, never an internal error; test keeps its report when the write fails."""
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([sys.executable, "-m", "missionlang", *args], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=120)
+
+    scenario = str(Path(__file__).resolve().parents[1] / "scenarios" / "preflight_ready.yaml")
+    for args, message in (
+            (("schema", "-o", str(tmp_path / "no" / "s.json")), "cannot write"),
+            (("test", scenario, "-o", str(tmp_path / "no" / "r.xml")), "no such folder"),
+            (("test", scenario, "-o", str(tmp_path)), "is a folder")):
+        proc = run(*args)
+        assert proc.returncode == 1 and message in proc.stderr, (args, proc.stderr)
+        assert "internal error" not in proc.stderr and "Traceback" not in proc.stderr
+    if Path("/dev/full").exists():
+        proc = run("test", scenario, "-o", "/dev/full")
+        assert proc.returncode == 1 and "cannot write /dev/full" in proc.stderr
+        assert "PASS preflight_ready" in proc.stdout  # the report is not lost
+        proc = run("schema", "-o", "/dev/full")
+        assert proc.returncode == 1 and "cannot write /dev/full" in proc.stderr

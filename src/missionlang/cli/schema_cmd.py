@@ -37,5 +37,12 @@ def register(app: typer.Typer) -> None:
         text = json.dumps(doc, indent=2) + "\n"
         if output is None:
             typer.echo(text, nl=False)
-        else:
+            return
+        try:
             output.write_text(text, encoding="utf-8")
+        except OSError as exc:
+            typer.echo(f"missionlang schema: cannot write {output}: {exc.strerror or exc}",
+                       err=True)
+            typer.echo("    hint: give a file in a folder that exists and you can write to",
+                       err=True)
+            raise typer.Exit(1) from None

@@ -39,6 +39,10 @@ def register(app: typer.Typer) -> None:
         from missionlang.scenario import junit_xml, load_scenario, result_json, run_scenario
         from missionlang.sim.world import is_world_file
 
+        if output is not None and (output.is_dir() or not output.parent.is_dir()):
+            # checked before the scenarios run, so a bad -o costs nothing
+            what = "is a folder" if output.is_dir() else f"no such folder: {output.parent}"
+            raise typer.BadParameter(f"cannot write {output}: {what}", param_hint="--output")
         # A folder of scenarios may keep the world files they use (worlds/): not scenarios.
         files = [f for f in yaml_files(existing_paths(paths)) if not is_world_file(f)]
         results = []
@@ -82,7 +86,13 @@ def register(app: typer.Typer) -> None:
             lines.extend(c.text() for c in covers.values())
             report = "\n".join(lines)
         if output is not None:
-            output.write_text(report + "\n", encoding="utf-8")
+            try:
+                output.write_text(report + "\n", encoding="utf-8")
+            except OSError as exc:  # a full disk, a folder gone meanwhile: keep the report
+                typer.echo(report)
+                typer.echo(f"missionlang test: cannot write {output}: {exc.strerror or exc}; "
+                           "the report is above", err=True)
+                raise typer.Exit(1) from None
         else:
             typer.echo(report)
         raise typer.Exit(1 if failed or bad else 0)
