@@ -40,6 +40,7 @@ when a flight starts, so that compiling a mission (``missionlang validate``) sta
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -319,8 +320,6 @@ def shared_mpc() -> MPCController:
     """The calling thread's MPC controller, built (its CasADi functions compiled) on first use.
     One interpreter runs one behavior at a time and ``begin`` resets the controller, so every
     flight of a thread can share it: a flight that starts in a tick then compiles nothing."""
-    import threading
-
     key = threading.get_ident()
     mpc = _MPC_BY_THREAD.get(key)
     if mpc is None:

@@ -272,16 +272,21 @@ def test_a_state_entered_and_left_in_one_tick_counts_as_entered(tmp_path: Path) 
         "it was entered at 1 s", "it was entered at 1 s"]
 
 
+def _failures(folder: Path, expect: str) -> list[str]:
+    """The failure reasons of a 3 s scenario of folder/m.yaml with these expectations."""
+    path = folder / "s.yaml"
+    path.write_text("scenario: 1\nname: s\nmission: m.yaml\nuntil: 3 s\nexpect:\n" + expect,
+                    encoding="utf-8")
+    scenario, problems = load_scenario(path)
+    assert scenario is not None, [d.message for d in problems]
+    return [f.split(": ", 2)[-1] for f in run_scenario(scenario).failures]
+
+
 def test_sequence_active_and_count_are_judged_on_the_trace(tmp_path: Path) -> None:
     (tmp_path / "m.yaml").write_text(PASS_THROUGH, encoding="utf-8")
 
     def run(body: str) -> list[str]:
-        path = tmp_path / "s.yaml"
-        path.write_text("scenario: 1\nname: s\nmission: m.yaml\nuntil: 3 s\nexpect:\n" + body,
-                        encoding="utf-8")
-        scenario, problems = load_scenario(path)
-        assert scenario is not None, [d.message for d in problems]
-        return [f.split(": ", 2)[-1] for f in run_scenario(scenario).failures]
+        return _failures(tmp_path, body)
 
     assert run("  - {sequence: [idle, flash, group.inner, done]}\n"
                "  - {sequence: [flash, done], within: [1 s, 1 s]}\n"
@@ -317,12 +322,7 @@ def test_signal_bounds_read_variables_and_behavior_signals(tmp_path: Path) -> No
     (tmp_path / "m.yaml").write_text(mission, encoding="utf-8")
 
     def failures(body: str) -> list[str]:
-        path = tmp_path / "s.yaml"
-        path.write_text("scenario: 1\nname: s\nmission: m.yaml\nuntil: 3 s\nexpect:\n" + body,
-                        encoding="utf-8")
-        scenario, problems = load_scenario(path)
-        assert scenario is not None, [d.message for d in problems]
-        return [f.split(": ", 2)[-1] for f in run_scenario(scenario).failures]
+        return _failures(tmp_path, body)
 
     assert failures("  - {signal: var.n, max: 0, within: [0 s, 0.9 s]}\n"
                     "  - {signal: var.n, min: 5, within: [1 s, 3 s]}\n") == []

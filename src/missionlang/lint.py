@@ -550,7 +550,23 @@ def _step(model: _Model, node: _Config, params: Mapping[str, object]
         yield e, (e.target_leaf, tuple(sorted(now.items())))
 
 
-def _configurations(model: _Model, params: Mapping[str, object]
+class _Steps:
+    """_step with its answers kept: L013's searches (one from the start, one from each safety
+    edge) visit the same configurations again and again."""
+
+    def __init__(self, model: _Model, params: Mapping[str, object]):
+        self.model = model
+        self.params = params
+        self._known: dict[_Config, list[tuple[_Edge, _Config]]] = {}
+
+    def __call__(self, node: _Config) -> list[tuple[_Edge, _Config]]:
+        out = self._known.get(node)
+        if out is None:
+            out = self._known[node] = list(_step(self.model, node, self.params))
+        return out
+
+
+def _configurations(model: _Model, steps: _Steps
                     ) -> dict[str, set[tuple[tuple[str, float | bool], ...]]] | None:
     """Every (leaf, known variables) the mission can be in, from its start with the variables'
     initial values; None when there are too many to list (then nothing is assumed)."""
@@ -565,7 +581,7 @@ def _configurations(model: _Model, params: Mapping[str, object]
     queue = deque([first])
     while queue:
         node = queue.popleft()
-        for _, nxt in _step(model, node, params):
+        for _, nxt in steps(node):
             if nxt not in seen:
                 if len(seen) >= _SAFETY_SEARCH_LIMIT:
                     return None
@@ -583,8 +599,8 @@ def _safety_to_success(model: _Model, reached: Mapping[str, tuple[str, str] | No
     follow the mission with the variables the path sets; a top-level ``final: success`` state
     that can be reached is a run that was aborted or cut short and still says success."""
     m = model.m
-    params = {k: p.value for k, p in m.params.items()}
-    configs = _configurations(model, params)
+    steps = _Steps(model, {k: p.value for k, p in m.params.items()})
+    configs = _configurations(model, steps)
     out: list[Diagnostic] = []
     reported: set[tuple[str, int, int, str]] = set()
     for leaf, start in _safety_starts(model, reached):
@@ -596,7 +612,7 @@ def _safety_to_success(model: _Model, reached: Mapping[str, tuple[str, str] | No
         parents: dict[_Config, tuple[_Config, str] | None] = {}
         queue: deque[_Config] = deque()
         for facts in facts_here:
-            for e, nxt in _step(model, (leaf, facts), params):
+            for e, nxt in steps((leaf, facts)):
                 if e is start or (e.label == start.label and e.target_leaf == start.target_leaf
                                   and e.interrupt is start.interrupt):
                     if nxt not in parents:
@@ -611,19 +627,19 @@ def _safety_to_success(model: _Model, reached: Mapping[str, tuple[str, str] | No
                     found = node
                     break
                 continue
-            for e, nxt in _step(model, node, params):
+            for e, nxt in steps(node):
                 if nxt not in parents:
                     parents[nxt] = (node, e.label)
                     queue.append(nxt)
         if found is None:
             continue
         reported.add(key)
-        steps = [found[0]]
+        leaves = [found[0]]
         link = parents[found]
         while link is not None:
-            steps.append(link[0][0])
+            leaves.append(link[0][0])
             link = parents[link[0]]
-        path = " → ".join([leaf, *reversed(steps)])
+        path = " → ".join([leaf, *reversed(leaves)])
         what = {"abort": "the built-in 'abort'", "unhandled failure": "an unhandled failure",
                 "unhandled 'failed'": "an unhandled 'failed'"}.get(start.label)
         if what is None:
