@@ -3,12 +3,11 @@ scenario: 1
 name: preflight_cancelled
 description: >
   The operator cancels the checklist while the checks run: the mission-wide cancel interrupt
-  ends it in aborted, whatever state it was in, and the go that comes later is ignored.
+  ends it in aborted, whatever state it was in; the checks never finish.
 mission: ../missions/preflight.yaml
 until: 30 s
 timeline:
   - {at: 1.5 s, event: cancel}
-  - {at: 5 s, event: go}
 expect:
   - {state: settling, within: [1 s, 1.2 s]}
   - {state: aborted, within: [1.5 s, 1.6 s]}

@@ -202,6 +202,7 @@ class Interpreter:
             n for n in mission.states
             if self._safe is not None and (n == self._safe or n.startswith(self._safe + ".")))
         self._prepare_faults: list[Fault] = []
+        self._forced: tuple[str, str] | None = None  # force_outcome's, until taken
         self._prepare()
 
     def _prepare(self) -> None:
@@ -246,15 +247,28 @@ class Interpreter:
         return t - self._entered[state]
 
     def start(self, t: float, signals: Mapping[str, Any] | None = None,
-              events: Sequence[str] = ()) -> TickResult:
+              events: Sequence[str] = (), *, initial: str | None = None,
+              variables: Mapping[str, float | bool] | None = None) -> TickResult:
         """Enter the initial state (and its initial children) at time ``t``; ``events`` due at
-        ``t`` are pending for the transitions that can fire at once."""
+        ``t`` are pending for the transitions that can fire at once.
+
+        A test may start elsewhere: ``initial`` is any state of the mission (its ancestors are
+        entered first, outermost first, with their entry actions, then its initial children),
+        and ``variables`` gives mission variables other start values (checked by the caller:
+        names declared, values of the variable's type)."""
         if self._started:
             raise RuntimeError("the interpreter has already started")
+        target = self.mission.initial if initial is None else initial
+        if target not in self._states:
+            raise ValueError(f"the mission has no state '{target}'")
+        for name, value in (variables or {}).items():
+            if name not in self.mission.variables:
+                raise ValueError(f"the mission has no variable '{name}'")
+            self._published[f"var.{name}"] = value
         self._started = True
         self._begin(t, signals or {}, events)
         self._faults.extend(f._replace(t=t) for f in self._prepare_faults)
-        self._enter_path(None, self.mission.initial, t)
+        self._enter_path(None, target, t)
         self._chain(t)
         return self._end_tick(t, self._take_action_commands(_EMPTY))
 
@@ -287,6 +301,23 @@ class Interpreter:
         self._chain(t)
         commands = self._step_behavior(t) if self._finished is None else _EMPTY
         return self._end_tick(t, self._take_action_commands(commands))
+
+    def force_outcome(self, state: str, outcome: str) -> None:
+        """Make the behavior of ``state`` end with ``outcome`` the next time it steps (a test's
+        injected outcome): it is stopped as if it had returned the outcome, and the outcome is
+        handled as its own would be. ``outcome`` must be one the state's behavior declares or
+        ``error``; an earlier forced outcome not yet taken is replaced."""
+        st = self._states.get(state)
+        if st is None or st.behavior is None:
+            raise ValueError(f"state '{state}' runs no behavior")
+        if outcome not in st.outcomes and outcome != "error":
+            raise ValueError(f"the behavior of '{state}' has no outcome '{outcome}'")
+        self._forced = (state, outcome)
+
+    @property
+    def forced_outcome(self) -> tuple[str, str] | None:
+        """The injected outcome not yet taken, if any."""
+        return self._forced
 
     def _take_action_commands(self, commands: Mapping[str, Any]) -> Mapping[str, Any]:
         """The tick's commands: its actions' (once), then the behavior's over them."""
@@ -680,6 +711,8 @@ class Interpreter:
             running.context.signals = MappingProxyType(self._env.signals)
         name = running.cls.name
         state = running.state
+        if self._forced is not None and self._forced[0] == state:
+            return self._forced_outcome(t, state, self._forced[1])
         try:
             result = running.instance.step(running.context, t)
         except Exception as exc:
@@ -711,6 +744,14 @@ class Interpreter:
         self._outcomes.append((state, outcome))
         self._chain(t)
         return commands if self._leaf == state and self._finished is None else _EMPTY
+
+    def _forced_outcome(self, t: float, state: str, outcome: str) -> Mapping[str, Any]:
+        self._forced = None
+        self._stop_behavior(StopReason.OUTCOME, t)
+        self._outcome = (state, outcome)
+        self._outcomes.append((state, outcome))
+        self._chain(t)
+        return _EMPTY
 
     def _behavior_failed(self, t: float, state: str) -> Mapping[str, Any]:
         self._stop_behavior(StopReason.FAULT, t)

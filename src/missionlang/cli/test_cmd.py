@@ -81,6 +81,7 @@ def register(app: typer.Typer) -> None:
                              f"{r.outcome} in '{r.final_state}' at {r.sim_time_s:g} s sim, "
                              f"{r.wall_time_s * 1e3:.0f} ms")
                 lines.extend(f"    {failure}" for failure in r.failures)
+                lines.extend(f"    note: {note}" for note in r.notes)
             lines.append(f"{len(results) - failed} passed, {failed} failed"
                          + (f", {bad} could not be loaded" if bad else ""))
             lines.extend(c.text() for c in covers.values())
