@@ -11,7 +11,9 @@ positive, towards the vehicle's nose):
 * ``right_angle``: q = (pi/2, -pi/2): the upper arm forward, the forearm straight down, the
   original's right-angle fold that carries the gripper in front of and below the vehicle;
 
-both driven by a proportional joint-velocity law (``arm_joint_velocity``, within the arm's
+* ``stretch``: q = (pi/2, 0): both links forward along the body, level with the shoulder: how
+  the sensor payload is held out in front for a press (sensor_place, after take-off);
+all three driven by a proportional joint-velocity law (``arm_joint_velocity``, within the arm's
 0.7 rad/s), ``done`` when both joints are within ``joint_tolerance``;
 
 * ``pose``: the end effector to (``x``, ``z``) in the arm frame (origin at the shoulder, x
@@ -60,6 +62,7 @@ if TYPE_CHECKING:  # numpy loads when a pose is asked for, not when a mission co
 #: Joint targets (q1, q2) in rad of the two folds.
 FOLD_RAD = (math.pi / 2, -(math.pi - 0.05))
 RIGHT_ANGLE_RAD = (math.pi / 2, -math.pi / 2)
+STRETCH_RAD = (math.pi / 2, 0.0)
 #: Gain of the joint-space law q_dot = K (q_target - q), clipped to the joint speed limit
 #: (mine: a 0.5 s time constant, the Cartesian controller's, control/arm.py).
 JOINT_GAIN_PER_S = 2.0
@@ -68,18 +71,21 @@ _HOLD: Mapping[str, Any] = {"arm_joint_velocity": [0.0, 0.0]}
 #: The hover the behavior holds in the air: a reference that stays where the state began.
 _HOLD_SPEED_M_S = 0.3
 _HOLD_DURATION_S = 1.0
-ACTIONS = ("fold", "right_angle", "pose", "power_on", "power_off")
+ACTIONS = ("fold", "right_angle", "stretch", "pose", "power_on", "power_off")
+_JOINT_TARGETS = {"fold": FOLD_RAD, "right_angle": RIGHT_ANGLE_RAD, "stretch": STRETCH_RAD}
 
 
 class Arm(Behavior):
-    """Fold, right-angle fold, move the end effector to a pose, or power the arm on or off."""
+    """Fold, right-angle fold, stretch, move the end effector to a pose, or power the arm on or
+    off."""
 
     name = "arm"
     summary = ("The manipulator: fold, right-angle fold, an end-effector pose in the arm frame, "
                "power on or off; 'done' when the arm is there.")
     params_schema = params_object({
         "action": {"description": "What to do: 'fold' (for take-off and landing), "
-                   "'right_angle' (forearm down, ready to grasp), 'pose' (end effector to x, z), "
+                   "'right_angle' (forearm down, ready to grasp), 'stretch' (both links "
+                   "forward, holding a payload out), 'pose' (end effector to x, z), "
                    "'power_on' or 'power_off'", "enum": list(ACTIONS), "default": "fold"},
         "x": quantity_param("m", "End-effector target along the arm frame's first axis "
                             "(down at level attitude, from the shoulder), for 'pose'",
@@ -144,7 +150,8 @@ class Arm(Behavior):
             self._arm = PlanarArm(ArmConfig(link_lengths_m=(float(params["link1"]),
                                                             float(params["link2"]))))
         else:
-            self._target = RIGHT_ANGLE_RAD if self._action == "right_angle" else FOLD_RAD
+            # power_on / power_off move nothing; their target is unused
+            self._target = _JOINT_TARGETS.get(self._action, FOLD_RAD)
             self._tolerance = float(params["joint_tolerance"])
 
     def step(self, ctx: BehaviorContext, t: float) -> StepResult:

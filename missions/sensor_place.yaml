@@ -3,13 +3,16 @@ missionlang: 1
 name: sensor_place
 description: >
   The paper's remote sensor placement (section VII; the original's sensor-place machine,
-  aa §4.5). The vehicle holds an adhesive sensor at the end of its stretched arm. It finds the
+  aa §4.5). It starts landed, as the original's machine does, holding an adhesive sensor at the
+  end of its stretched arm: when the pilot has handed over, it takes off with the sensor held
+  out (launch; the original folds the arm first, but it carries no payload), then finds the
   wall's region of interest with the depth sensor (tracking: a plane fit), servos to a pose in
   front of it (pre_place), presses the sensor on until the contact-force estimate shows the wall
   pushing back (place), pulls back gently (checking: a stuck sensor pulls the vehicle towards the
   wall, so the estimate turns positive), then releases it and backs off (post_place), flies home
-  and lands. A press that times out or a sensor that does not hold goes back to pre_place and
-  tries again, at most 'retries' times. The thrust-gain estimate is frozen while pressing, so
+  and lands (touchdown). A press that times out or a sensor that does not hold goes back to
+  pre_place and tries again, at most 'retries' times; a check that cannot decide lets go of the
+  sensor (unconfirmed) rather than fly off with it. The thrust-gain estimate is frozen while pressing, so
   the push is not absorbed into it, as the original does. Leaving the wall always lets go of
   the sensor first: the pilot's hand-back, a low battery, an abort and a lost arm power near the
   wall go through post_place (release, back away) before flying home. Only a sensor the check
@@ -18,6 +21,9 @@ rate: 50 Hz
 adapter: sim
 world: worlds/wall_sensor.yaml
 params:
+  autonomous:
+    default: true
+    description: Take off on its own once the pilot has handed over; --events and --interactive turn it off (then 'takeoff').
   retries: {default: 3, min: 1, description: How many times a placing starts again after a failure.}
   stand_off: {default: -0.8 m, unit: m, max: 0 m, description: Where pre_place holds the vehicle in front of the region (along its normal).}
   press_timeout: {default: 15 s, unit: s, min: 1 s, description: How long a press may take to make contact.}
@@ -26,6 +32,9 @@ params:
   height: {default: 1.5 m, unit: m, min: 0.8 m, max: 3 m, description: Height to fly home at.}
   min_battery: {default: 30 %, unit: '%', min: 0 %, max: 100 %, description: Below this charge the vehicle lands.}
 events:
+  takeoff:
+    description: Take off (when not autonomous).
+    only: [landed]
   arm_power_off:
     description: Switch the arm's motors off while the pilot flies (the original's manual-control arm command).
     only: [manual_control]
@@ -42,12 +51,12 @@ variables:
   placed: false
   at_wall: false
   cut_short: false
-initial: tracking
+initial: landed
 safe_state: emergency_exit
 interrupts:
   - when: not autopilot.sdk_mode
     to: manual_control
-    except: [manual_control, touchdown, done, aborted, landed_without_sensor]
+    except: [landed, manual_control, touchdown, done, aborted, landed_without_sensor]
     resume: true
     description: >
       The pilot's switch takes the vehicle back in every state off the ground; when the pilot
@@ -56,20 +65,20 @@ interrupts:
   - event: abort
     when: var.at_wall
     to: post_place
-    except: [post_place, retreating, going_home, touchdown, emergency_exit, done, aborted, landed_without_sensor]
+    except: [landed, post_place, retreating, going_home, touchdown, emergency_exit, done, aborted, landed_without_sensor]
     do:
       - set: {cut_short: true}
       - log: aborted at the wall, letting go of the sensor
     description: An abort once the sensor has been at the wall lets go of it and backs away before flying home.
   - event: abort
     to: going_home
-    except: [post_place, retreating, going_home, touchdown, emergency_exit, done, aborted, landed_without_sensor]
+    except: [landed, post_place, retreating, going_home, touchdown, emergency_exit, done, aborted, landed_without_sensor]
     do:
       - set: {cut_short: true}
     description: An abort before the wall flies home with the sensor and lands; the run does not count as done.
   - when: not arm.powered and var.at_wall for 300 ms
     to: post_place
-    except: [post_place, retreating, going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor]
+    except: [landed, launch, post_place, retreating, going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor]
     do:
       - log: arm power lost at the wall, letting go of the sensor
     description: >
@@ -78,19 +87,41 @@ interrupts:
       again until the retries run out.
   - when: not arm.powered and not var.at_wall for 300 ms
     to: going_home
-    except: [post_place, retreating, going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor]
+    except: [landed, launch, post_place, retreating, going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor]
     do:
       - log: arm power lost before the wall, flying home with the sensor
     description: Before the wall, a lost arm power flies home with the sensor and lands.
   - when: battery.percent < $min_battery
     to: going_home
-    except: [going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor,
+    except: [landed, going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor,
              place, checking, post_place, retreating]
     description: >
       A low battery sends the vehicle home to land. At the wall (place, checking) the states'
       own edges let go of the sensor and back away first, and post_place and retreating go
       home anyway: flying home with the sensor stuck on the wall would tie the vehicle to it.
 states:
+  landed:
+    description: On the ground, motors off, the sensor held out; take off when the pilot has handed over.
+    transitions:
+      - when: $autonomous and autopilot.sdk_mode and battery.percent >= $min_battery for 1 s
+        to: launch
+      - event: takeoff
+        when: autopilot.sdk_mode and battery.percent >= $min_battery
+        to: launch
+      - event: abort
+        to: aborted
+        description: Aborted before take-off; nothing flew.
+      - after: 10 min
+        to: aborted
+  launch:
+    description: Take off with the sensor held out in front (the arm stays stretched; folding it would sweep the sensor through the ground).
+    use: lib/launch.yaml
+    with: {height: $height, arm_action: stretch}
+    transitions:
+      - outcome: done
+        to: tracking
+      - outcome: failed
+        to: touchdown
   tracking:
     description: Fit the plane of the wall's region of interest from the depth sensor.
     behavior: track_roi
@@ -118,8 +149,8 @@ states:
       - after: 25 s
         to: post_place
         description: >
-          The stand-off is out of reach (a sensor stuck on the wall holds the vehicle there,
-          after a check that timed out): let go of it and back away before flying home.
+          The stand-off is out of reach (a push, or a sensor stuck on the wall that holds the
+          vehicle there): let go of it and back away before flying home.
   place:
     description: Press the sensor onto the wall until the wall pushes back.
     enter:
@@ -162,9 +193,12 @@ states:
         retry: {max: $retries, then: post_place}
         description: The sensor did not hold; press it on again.
       - after: $check_timeout
-        to: pre_place
-        recovery: true
-        retry: {max: $retries, then: post_place}
+        to: post_place
+        description: >
+          The check could not decide: the sensor may be stuck on the wall, and flying back to
+          pre_place with it in the gripper pins the vehicle to the wall through the stiff arm
+          (it pitched over into the wall in sim). Let go of it and back away; the placing
+          counts as unconfirmed.
   post_place:
     description: Let go of the sensor (or of the attempt) and back away from the wall.
     enter:
@@ -220,6 +254,9 @@ states:
     states:
       leaving:
         transitions:
+          - when: not autopilot.armed
+            to: on_ground
+            description: Still on the ground (before take-off, or after a landing), motors off.
           - when: var.at_wall
             to: letting_go
           - when: not var.at_wall

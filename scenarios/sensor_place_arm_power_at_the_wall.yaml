@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/scenario.schema.json
-scenario: 1
+scenario: 2
 name: sensor_place_arm_power_at_the_wall
 description: >
   The arm loses power while the sensor is pressed onto the wall (place): the mission-wide arm
@@ -8,14 +8,14 @@ description: >
   out, with a limp arm.
 mission: ../missions/sensor_place.yaml
 adapter: sim
-until: 60 s
+until: 80 s
 timeline:
-  - {at: 9 s, fault: arm_power_off}
+  - {at: {entered: place, plus: 2 s}, fault: arm_power_off}
 expect:
-  - {state: place, within: [6 s, 9 s]}
-  - {state: post_place, within: [9.3 s, 9.45 s]}
+  - {state: post_place, within: [{entered: place, plus: 2.3 s}, {entered: place, plus: 2.45 s}]}
   - {state: checking, never: true}
-  - {state: pre_place, within: [9.3 s, 60 s], never: true}
-  - {state: going_home, within: [9.5 s, 30 s]}
+  - {state: pre_place, count: 1}
+  - {sequence: [place, post_place, retreating, going_home, touchdown]}
+  - {state: going_home, within: [{entered: post_place}, {entered: post_place, plus: 20 s}]}
   - {final_state: landed_without_sensor}
   - {final: failure}

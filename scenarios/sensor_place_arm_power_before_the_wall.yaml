@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/scenario.schema.json
-scenario: 1
+scenario: 2
 name: sensor_place_arm_power_before_the_wall
 description: >
   The arm loses power on the way to the wall (pre_place): nothing can be pressed, so the
@@ -8,9 +8,9 @@ mission: ../missions/sensor_place.yaml
 adapter: sim
 until: 60 s
 timeline:
-  - {at: 3 s, fault: arm_power_off}
+  - {at: {entered: pre_place, plus: 2 s}, fault: arm_power_off}
 expect:
-  - {state: going_home, within: [3.3 s, 3.45 s]}
+  - {state: going_home, within: [{entered: pre_place, plus: 2.3 s}, {entered: pre_place, plus: 2.45 s}]}
   - {state: place, never: true}
   - {state: post_place, never: true}
   - {final_state: landed_without_sensor}

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/scenario.schema.json
-scenario: 1
+scenario: 2
 name: sensor_place_low_battery
 description: >
   The battery drops to 20 % on the way to the wall: the mission-wide interrupt sends the
@@ -8,8 +8,10 @@ mission: ../missions/sensor_place.yaml
 adapter: sim
 until: 60 s
 timeline:
-  - {at: 3 s, fault: battery_drop, with: {percent: 20}}
+  - {at: {entered: pre_place, plus: 2 s}, fault: battery_drop, with: {percent: 20}}
 expect:
-  - {state: going_home, within: [3 s, 3.1 s]}
+  - {state: going_home, within: [{entered: pre_place, plus: 2 s}, {entered: pre_place, plus: 2.1 s}]}
   - {state: place, never: true}
+  - {signal: gripper.engaged, min: 1, within: [{entered: going_home}, {entered: touchdown}]}
   - {final_state: landed_without_sensor}
+  - {final: failure}

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/scenario.schema.json
-scenario: 1
+scenario: 2
 name: sensor_place_pilot_hands_back_at_the_wall
 description: >
   The pilot takes over during the adhesion check and hands back 2 s later: the mission lets go
@@ -8,13 +8,12 @@ description: >
   the vehicle landed 2 m out with the gripper still engaged.
 mission: ../missions/sensor_place.yaml
 adapter: sim
-until: 70 s
+until: 80 s
 timeline:
-  - {at: 12.5 s, fault: pilot_takeover, until: 14.5 s}
+  - {at: {entered: checking, plus: 0.7 s}, fault: pilot_takeover, for: 2 s}
 expect:
-  - {state: checking, within: [11.5 s, 12.5 s]}
-  - {state: manual_control, within: [12.5 s, 12.6 s]}
-  - {state: post_place, within: [15 s, 16 s]}
-  - {state: retreating, within: [15 s, 22 s]}
-  - {signal: gripper.engaged, max: 0, within: [25 s, 70 s]}
+  - {state: manual_control, within: [{entered: checking, plus: 0.7 s}, {entered: checking, plus: 0.8 s}]}
+  - {sequence: [checking, manual_control, post_place, retreating, going_home, touchdown]}
+  - {state: post_place, within: [{exited: manual_control}, {exited: manual_control, plus: 0.1 s}]}
+  - {signal: gripper.engaged, max: 0, within: [{entered: retreating}, 80 s]}
   - {final: failure}

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/scenario.schema.json
-scenario: 1
+scenario: 2
 name: sensor_place_pilot_takeover
 description: >
   The pilot flips the switch to manual on the way to the wall and back to SDK 3 s later: the
@@ -9,10 +9,10 @@ mission: ../missions/sensor_place.yaml
 adapter: sim
 until: 60 s
 timeline:
-  - {at: 3 s, fault: pilot_takeover, until: 6 s}
+  - {at: {entered: pre_place, plus: 2 s}, fault: pilot_takeover, for: 3 s}
 expect:
-  - {state: manual_control, within: [3 s, 3.1 s]}
-  - {signal: pose.z, min: 1.2, within: [3 s, 7 s]}
-  - {state: going_home, within: [6.9 s, 7.5 s]}
+  - {state: manual_control, within: [{entered: pre_place, plus: 2 s}, {entered: pre_place, plus: 2.1 s}]}
+  - {signal: pose.z, min: 1.2, within: [{entered: manual_control}, {exited: manual_control}]}
+  - {state: going_home, within: [{exited: manual_control}, {exited: manual_control, plus: 0.1 s}]}
   - {state: place, never: true}
   - {final_state: landed_without_sensor}

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/scenario.schema.json
-scenario: 1
+scenario: 2
 name: sensor_place_pre_place_timeout
 description: >
   A steady push away from the wall (6 N) keeps the vehicle from its stand-off for 25 s:
@@ -8,11 +8,10 @@ description: >
   holds the vehicle there. Here the sensor falls to the floor; the vehicle lands without it.
 mission: ../missions/sensor_place.yaml
 adapter: sim
-until: 60 s
+until: 80 s
 timeline:
-  - {at: 1 s, fault: external_force, with: {x: -6 N}, until: 30 s}
+  - {at: {entered: pre_place, plus: 0.5 s}, fault: external_force, with: {x: -6 N}, for: 29 s}
 expect:
-  - {state: pre_place, within: [0.3 s, 0.5 s]}
-  - {state: post_place, within: [25 s, 26 s]}
+  - {state: post_place, within: [{entered: pre_place, plus: 25 s}, {entered: pre_place, plus: 25.05 s}]}
   - {state: place, never: true}
   - {final_state: landed_without_sensor}

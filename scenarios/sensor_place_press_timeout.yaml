@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/scenario.schema.json
-scenario: 1
+scenario: 2
 name: sensor_place_press_timeout
 description: >
   Pressing cannot make contact in time (a 2 s press timeout, shorter than a press takes): each
@@ -8,11 +8,10 @@ description: >
 mission: ../missions/sensor_place.yaml
 adapter: sim
 params: {press_timeout: 2 s, retries: 2}
-until: 60 s
+until: 80 s
 expect:
-  - {state: place, within: [6.5 s, 7 s]}
-  - {state: place, within: [11 s, 12 s]}
-  - {state: place, within: [15.5 s, 18 s]}
+  - {state: pre_place, within: [{entered: place, plus: 2 s}, {entered: place, plus: 2.05 s}]}
+  - {state: place, count: 3}
   - {state: checking, never: true}
-  - {state: post_place, within: [17.5 s, 20 s]}
+  - {state: post_place, within: [{entered: place, entry: 3, plus: 2 s}, {entered: place, entry: 3, plus: 2.05 s}]}
   - {final_state: landed_without_sensor}

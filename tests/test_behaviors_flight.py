@@ -306,7 +306,7 @@ def _problems(behavior: str, params: dict[str, Any]) -> list[str]:
     ("waypoints", {"points": []}, "param 'points' of behavior 'waypoints'"),
     ("waypoints", {"points": [{"x": "5 s"}]}, "param 'points' of behavior 'waypoints': '5 s' "
                                               "is not valid"),
-    ("arm", {"action": "wave"}, "expected one of 'fold', 'right_angle', 'pose'"),
+    ("arm", {"action": "wave"}, "expected one of 'fold', 'right_angle', 'stretch', 'pose'"),
     ("hover", {"duration": "-1 s"}, "param 'duration' of behavior 'hover' must be at least"),
 ])
 def test_bad_params_are_compile_diagnostics(behavior: str, params: dict[str, Any],

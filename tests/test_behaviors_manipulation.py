@@ -191,7 +191,7 @@ def _world(tmp: Path, name: str, source: Path, replacements: list[tuple[str, str
 NO_RANDOM_FAULTS = [(r"attach_failure_probability: [0-9.]+", "attach_failure_probability: 0"),
                     (r"marker_loss_probability: [0-9.]+", "marker_loss_probability: 0"),
                     (r"frame_drop_probability: [0-9.]+", "frame_drop_probability: 0")]
-WALL = REPO / "missions" / "worlds" / "wall_sensor.yaml"
+WALL = REPO / "tests" / "worlds" / "wall_airborne.yaml"
 
 
 @pytest.fixture(scope="module")

@@ -403,7 +403,7 @@ def _fly_raw(a: SimAdapter, until_s: float) -> list[dict[str, Any]]:
 
 # ---------------------------------------------------------------------- sensors
 def test_depth_points_lie_on_the_wall_region_of_interest() -> None:
-    a = SimAdapter(seed=1, world=REPO / "missions" / "worlds" / "wall_sensor.yaml")
+    a = SimAdapter(seed=1, world=REPO / "tests" / "worlds" / "wall_airborne.yaml")
     wall = a.world_model.wall
     assert wall is not None
     points = a.observe(0.0)["depth.points"]
@@ -450,7 +450,7 @@ def test_moving_the_arm_does_not_push_the_hover_off() -> None:
 
 
 def test_the_sensor_payload_is_held_forward_in_a_level_hover() -> None:
-    a = SimAdapter(seed=1, world=REPO / "missions" / "worlds" / "wall_sensor.yaml")
+    a = SimAdapter(seed=1, world=REPO / "tests" / "worlds" / "wall_airborne.yaml")
     assert a.payload_body is not None and a.adhesive is not None
     assert a.gripper.attached_body is a.payload_body
     obs = _fly(a, 4.0)

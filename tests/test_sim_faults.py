@@ -91,7 +91,7 @@ def _over_package(seed: int, world: Path = CALM) -> tuple[SimAdapter, float, flo
 
 
 def test_depth_lost_empties_the_point_cloud_and_keeps_its_noise_in_step() -> None:
-    wall = Path(__file__).resolve().parent.parent / "missions" / "worlds" / "wall_sensor.yaml"
+    wall = Path(__file__).resolve().parent.parent / "tests" / "worlds" / "wall_airborne.yaml"
     a = SimAdapter(seed=1, world=wall)
     _inject(a, "depth_lost", 1.0, 2.0)
     obs = _fly(a, 3.0)

@@ -82,7 +82,7 @@ def test_capturable_is_the_sim_adapter_only() -> None:
 
 
 def test_payload_outline_from_the_payload_body(repo: Path) -> None:
-    adapter = SimAdapter(seed=1, world=repo / "missions/worlds/wall_sensor.yaml")
+    adapter = SimAdapter(seed=1, world=repo / "tests/worlds/wall_airborne.yaml")
     scene = capture(adapter)
     assert scene.wall is not None and scene.wall.roi_m == (1.3, 1.7)
     assert scene.table is None and scene.packages == ()

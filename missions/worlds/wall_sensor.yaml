@@ -3,7 +3,7 @@
 # payload to a region of interest on a wall, presses it on and checks that it holds.
 world: 1
 name: wall_sensor
-description: A wall with a region of interest; the vehicle starts holding an adhesive sensor payload.
+description: A wall with a region of interest; the vehicle starts landed, holding an adhesive sensor payload.
 
 vehicle:
   mass: 3.2 kg
@@ -18,7 +18,7 @@ vehicle:
     # adhesive off the wall (3 of 101 campaign trials).
     hold_moment: 0.1 N*m
 
-start: {x: 0 m, z: 1.5 m, pitch: 0 deg}
+start: {x: 0 m, z: 0 m, pitch: 0 deg}       # landed, 2.5 m from the wall, the sensor held out
 
 wall:
   x: {uniform: [2.4 m, 2.6 m]}

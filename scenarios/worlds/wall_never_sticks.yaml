@@ -3,7 +3,7 @@
 # sticks, so every press of the sensor fails its adhesion check.
 world: 1
 name: wall_never_sticks
-description: A wall with a region of interest; the vehicle starts holding an adhesive sensor payload.
+description: A wall with a region of interest; the vehicle starts landed, holding an adhesive sensor payload.
 
 vehicle:
   mass: 3.2 kg
@@ -14,7 +14,7 @@ vehicle:
   gripper:
     tolerance: 2 cm
 
-start: {x: 0 m, z: 1.5 m, pitch: 0 deg}
+start: {x: 0 m, z: 0 m, pitch: 0 deg}
 
 wall:
   x: {uniform: [2.4 m, 2.6 m]}
