@@ -116,18 +116,27 @@ class Flown:
         self.ticks: list[dict[str, Any]] = []
         self.commands: set[str] = set()
 
+        # The behavior's ticks and commands only: a one-state mission ends in the air, and the
+        # last resort (S24) lands the vehicle after it.
         def on_tick(t: float, state: str, signals: Any) -> None:
-            self.ticks.append(dict(signals))
+            if state != "last_resort":
+                self.ticks.append(dict(signals))
 
         original = self.adapter.command
+        sent: list[tuple[float, Any]] = []
 
         def command(t: float, commands: Any) -> None:
-            self.commands.update(commands)
+            sent.append((t, tuple(commands)))
             original(t, commands)
 
         self.adapter.command = command  # type: ignore[method-assign]
         self.summary = run_mission(result.mission, self.adapter, seed=seed, until_s=until_s,
                                    on_tick=on_tick)
+        lr = self.summary.last_resort
+        end = lr["started_s"] if lr is not None else float("inf")
+        for t, keys in sent:
+            if t < end:
+                self.commands.update(keys)
         self.outcome = self.summary.final_state
 
     @property
@@ -242,7 +251,8 @@ def test_waypoints_relative_and_absolute(hover_world: Path) -> None:
 def test_hover_holds_for_its_duration(hover_world: Path) -> None:
     run = Flown("hover", {"duration": "3 s"}, hover_world, 10.0)
     assert run.outcome == "done"
-    assert run.summary.sim_time_s == pytest.approx(3.0, abs=0.05)
+    # done after 3 s (then the last resort lands the vehicle the one-state mission left)
+    assert run.summary.transitions[-1]["t"] == pytest.approx(3.0, abs=0.05)
     assert max(math.dist((t["pose.x"], t["pose.z"]), (0.0, HOVER_Z_M))
                for t in run.ticks) <= 0.05
 

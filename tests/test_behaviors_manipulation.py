@@ -126,11 +126,10 @@ def test_servo_reference_derivatives_match_differences_of_its_samples(t: float) 
 
 
 def test_the_end_effector_from_the_joints_matches_the_sim(picked: Run) -> None:
-    adapter = picked.adapter
     signals = picked.ticks[-1][2]
     x, z = end_effector(signals, 0.30, 0.25, 0.10)
-    pad = adapter.arm.end_effector_body.local_to_world(adapter.arm.end_effector_local_m)
-    assert math.hypot(x - pad.x, z - pad.y) < 0.006
+    pad_x, pad_z = picked.last_pad  # the sim's pad at that same tick
+    assert math.hypot(x - pad_x, z - pad_z) < 0.006
 
 
 # ---------------------------------------------------------------------- compile diagnostics
@@ -254,9 +253,15 @@ class Run:
         adapter = self.adapter
 
         self.max_normal_force_n = 0.0  # the adhesive payload's contact with the wall
+        self.last_pad = (math.nan, math.nan)
 
         def on_tick(t: float, state: str, signals: Any) -> None:
+            if state == "last_resort":  # after the mission (S24): not the behavior's
+                return
             self.ticks.append((t, state, dict(signals)))
+            arm = adapter.arm  # where the sim's pad is at the mission's last tick
+            pad = arm.end_effector_body.local_to_world(arm.end_effector_local_m)
+            self.last_pad = (float(pad.x), float(pad.y))
             self.entered.setdefault(state, t)
             if adapter.adhesive is not None:
                 self.max_normal_force_n = max(self.max_normal_force_n,

@@ -253,8 +253,15 @@ def test_replaying_a_log_gives_the_identical_trace(tmp_path: Path) -> None:
     replayed = run_mission(mission, ReplayAdapter(world=log, rate_hz=mission.rate_hz),
                            log_path=replay_log, until_s=20.0)
     assert _trace(log) == _trace(replay_log) and len(_trace(log)) == 3
-    assert replayed.outcome is original.outcome and replayed.ticks == original.ticks
-    assert read_log(replay_log).of_type("obs") == read_log(log).of_type("obs")
+    # The recording flies nothing: its replay ends with the mission, before the landing the
+    # original's last resort flew (S24; the kinematic vehicle was still settling), whose ticks
+    # and observations the original has on top.
+    assert original.ended_by == "last_resort" and original.last_resort is not None
+    assert replayed.ended_by == "final_state" and replayed.last_resort is None
+    assert replayed.outcome is original.outcome
+    assert replayed.ticks + original.last_resort["ticks"] == original.ticks
+    mission_obs = [r for r in read_log(log).of_type("obs") if r["t"] <= replayed.sim_time_s]
+    assert read_log(replay_log).of_type("obs") == mission_obs
 
 
 def test_replay_redelivers_recorded_events(preflight: Mission, tmp_path: Path) -> None:
@@ -508,7 +515,11 @@ def test_sigint_stops_after_the_current_tick(tmp_path: Path) -> None:
 
     summary = run_mission(mission, KinematicAdapter(), status=status, until_s=5.0)
     assert summary.outcome is RunOutcome.INTERRUPTED
-    assert summary.sim_time_s == pytest.approx(0.3)  # that tick finished, no other ran
+    # that tick finished, no other of the mission's ran; the vehicle, in the air, was landed
+    assert summary.transitions == [] and summary.ended_by == "last_resort"
+    assert summary.last_resort is not None and summary.last_resort["cause"] == "interrupted"
+    assert summary.last_resort["started_s"] == pytest.approx(0.32)
+    assert summary.last_resort["result"] == "landed"
     assert Holder.stops == [StopReason.SHUTDOWN]
     assert signal.getsignal(signal.SIGINT) is previous  # the handler is put back
 

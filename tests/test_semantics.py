@@ -1,4 +1,4 @@
-"""One test per rule of docs/semantics.md (S1 ... S20), on small missions and scripted behaviors."""
+"""One test per rule of docs/semantics.md (S1 ... S24), on small missions and scripted behaviors."""
 
 from __future__ import annotations
 
@@ -950,3 +950,20 @@ def test_s22_the_arm_power_action_sends_its_command(registry: Registry[type[Beha
     result = run.tick("go")
     assert run.leaf == "b" and result.commands == {"arm_power": True}  # the later one wins
     assert run.tick().commands == {}  # once, in the tick the actions ran
+
+
+# ---------------------------------------------------------------------------------- S24
+def test_s24_a_run_never_leaves_the_vehicle_flying(tmp_path: Path) -> None:
+    """The mission ends at once in the air: the runner's last resort lands the vehicle."""
+    from missionlang.adapters.sim import SimAdapter
+    from missionlang.runner import RunOutcome, run_mission
+
+    result = compile_text("missionlang: 1\nname: at_once\ninitial: done\n"
+                          "states:\n  done: {final: success}\n", name="m.yaml",
+                          base_dir=tmp_path)
+    assert result.mission is not None
+    adapter = SimAdapter(world=DOCS.parents[1] / "tests" / "worlds" / "wall_airborne.yaml")
+    summary = run_mission(result.mission, adapter)
+    assert summary.outcome is RunOutcome.SUCCESS and summary.ended_by == "last_resort"
+    assert summary.last_resort is not None and summary.last_resort["result"] == "landed"
+    assert adapter.vehicle.armed is False

@@ -58,6 +58,11 @@ class Clock:
         signal handler: it only sets a flag."""
         self._woken = True
 
+    def unwake(self) -> None:
+        """Pace waits again after a wake() (the last resort after a Ctrl-C flies in real
+        time, not as fast as the platform answers)."""
+        self._woken = False
+
 
 #: The longest a wake() waits for a sleeping real-time clock to notice it.
 WAKE_SLICE_S = 0.01

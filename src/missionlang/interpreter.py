@@ -215,11 +215,15 @@ class Interpreter:
                 continue
             try:
                 cls = self._behavior_class(state.behavior)
-            except Exception:  # noqa: S112 - _start_behavior reports it, with its traceback
+            except KeyboardInterrupt:  # Ctrl-C is the operator's, not a plugin fault
+                raise
+            except BaseException:  # noqa: S112 - _start_behavior reports it, with its traceback
                 continue
             try:
                 cls.prepare(state.params)
-            except Exception as exc:
+            except KeyboardInterrupt:  # Ctrl-C is the operator's, not a plugin fault
+                raise
+            except BaseException as exc:
                 self._prepare_faults.append(Fault(
                     0.0, state.name, "prepare", f"behavior '{state.behavior}' raised in "
                     f"prepare(): {type(exc).__name__}: {exc}", traceback.format_exc()))
@@ -669,7 +673,9 @@ class Interpreter:
         try:
             cls = self._behavior_class(state.behavior)
             instance = cls()
-        except Exception as exc:
+        except KeyboardInterrupt:  # Ctrl-C is the operator's, not a plugin fault
+            raise
+        except BaseException as exc:
             self._fault(t, state.name, "load", f"behavior '{state.behavior}' could not be "
                         f"created: {type(exc).__name__}: {exc}", traceback.format_exc())
             self._error(state.name)
@@ -680,7 +686,9 @@ class Interpreter:
         self._running = running
         try:
             instance.start(context, state.params, t)
-        except Exception as exc:
+        except KeyboardInterrupt:  # Ctrl-C is the operator's, not a plugin fault
+            raise
+        except BaseException as exc:
             self._fault(t, state.name, "start", f"behavior '{state.behavior}' raised in "
                         f"start(): {type(exc).__name__}: {exc}", traceback.format_exc())
             self._stop_behavior(StopReason.FAULT, t)
@@ -697,7 +705,9 @@ class Interpreter:
         self._running = None
         try:
             running.instance.stop(reason)
-        except Exception as exc:  # the state is left all the same
+        except KeyboardInterrupt:  # Ctrl-C is the operator's, not a plugin fault
+            raise
+        except BaseException as exc:  # the state is left all the same
             self._fault(t, running.state, "stop", f"behavior '{running.cls.name}' raised in "
                         f"stop(): {type(exc).__name__}: {exc}", traceback.format_exc())
 
@@ -715,7 +725,9 @@ class Interpreter:
             return self._forced_outcome(t, state, self._forced[1])
         try:
             result = running.instance.step(running.context, t)
-        except Exception as exc:
+        except KeyboardInterrupt:  # Ctrl-C is the operator's, not a plugin fault
+            raise
+        except BaseException as exc:
             self._fault(t, state, "step", f"behavior '{name}' raised in step(): "
                         f"{type(exc).__name__}: {exc}", traceback.format_exc())
             return self._behavior_failed(t, state)
@@ -810,7 +822,9 @@ class Interpreter:
             if run is None:
                 raise RuntimeError(f"action '{action.name}' has no run function")
             run(_Context(MappingProxyType(self._env.signals), state), action.args)
-        except Exception as exc:
+        except KeyboardInterrupt:  # Ctrl-C is the operator's, not a plugin fault
+            raise
+        except BaseException as exc:
             self._fault(t, state, "action", f"action '{action.name}' failed: "
                         f"{type(exc).__name__}: {exc}", traceback.format_exc())
 

@@ -36,6 +36,7 @@ from typing import Any, Protocol, TextIO
 from missionlang import __version__, ir
 from missionlang.adapters import adapters
 from missionlang.adapters.base import Adapter, AdapterError, CommandRejected
+from missionlang.adapters.last_resort import under_nobodys_control
 from missionlang.behavior import Behavior
 from missionlang.clock import Clock, make_clock
 from missionlang.diagnostics import Diagnostic, Severity, suggestion_hint
@@ -57,6 +58,8 @@ __all__ = [
 ]
 
 DEFAULT_TELEMETRY_HZ = 10.0
+#: The longest the last resort may take (mission time) to land a vehicle left flying.
+LAST_RESORT_MAX_S = 180.0
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
 _EVENT_SLACK_S = 1e-9  # an event at 12 s is due at the tick whose time rounds to 12 s
 
@@ -103,6 +106,13 @@ class RunSummary:
     reason: str = ""
     overruns: int = 0
     max_tick_wall_s: float = 0.0
+    #: What ended the run: "final_state", "time_limit", "interrupted", "adapter_failure", or
+    #: "last_resort" when the vehicle was still flying then and the last resort took it (S24).
+    ended_by: str = "final_state"
+    #: The last resort's record when it ran: why the run ended before it ("cause"), when it
+    #: started and ended, the ticks it ran, and how ("result": landed, pilot, timed_out,
+    #: unavailable, interrupted, adapter_failed).
+    last_resort: dict[str, Any] | None = None
 
     @property
     def exit_code(self) -> int:
@@ -121,6 +131,8 @@ class RunSummary:
             "reason": self.reason,
             "overruns": self.overruns,
             "max_tick_wall_s": self.max_tick_wall_s,
+            "ended_by": self.ended_by,
+            "last_resort": self.last_resort,
         }
 
 
@@ -420,6 +432,10 @@ def run_mission(
     leaf = ""
     outcome: RunOutcome | None = None
     reason = ""
+    ended_by = "interrupted"
+    last_signals: Mapping[str, Any] = {}
+    last_resort: dict[str, Any] | None = None
+    adapter_ok = True
     wall_start = time.perf_counter()
     try:
         capabilities = adapter.capabilities()
@@ -433,6 +449,7 @@ def run_mission(
                     if last_k is not None and k > last_k:
                         outcome = RunOutcome.TIMEOUT
                         reason = f"the time limit of {until_s:g} s was reached in '{leaf}'"
+                        ended_by = "time_limit"
                         break
                     clock.wait_for(k)
                     if guard.requested:
@@ -441,6 +458,7 @@ def run_mission(
                     tick_start = time.perf_counter()
                     observation = _observe(adapter, t_k)
                     t = t_k
+                    last_signals = observation
                     rec.obs(t, observation)
                     signals = _estimate(t, observation, estimators, rec, leaf)
                     # External events, in a fixed order: script, stdin, platform.
@@ -479,6 +497,7 @@ def run_mission(
                     if result.finished is not None:
                         outcome = RunOutcome(result.finished.value)
                         reason = f"reached the final state '{leaf}' ({result.finished.value})"
+                        ended_by = "final_state"
                         break
                     if guard.requested:
                         break
@@ -488,6 +507,7 @@ def run_mission(
             except _AdapterFailed as exc:
                 outcome = RunOutcome.FAILURE
                 reason = f"adapter '{adapter.name}' failed in {exc}"
+                ended_by, adapter_ok = "adapter_failure", False
                 detail = "" if isinstance(exc.exc, AdapterError) else "".join(
                     traceback.format_exception(exc.exc))
                 rec.fault(Fault(attempt_t, leaf, exc.where, str(exc), detail))
@@ -496,6 +516,12 @@ def run_mission(
                 reason = "interrupted (Ctrl-C)"
             _shutdown(interp, started, t, rec)
             started = False
+            if adapter_ok and adapter.flies and under_nobodys_control(last_signals):
+                last_resort, t = _land(adapter, clock, clock.tick_at_or_after(t) + 1, rec,
+                                       last_signals, telemetry_hz, ended_by, status, on_tick)
+                ticks += int(last_resort["ticks"])
+                ended_by = "last_resort"
+                reason, outcome = _after_last_resort(reason, outcome, last_resort)
     except KeyboardInterrupt:  # outside the loop (a second Ctrl-C while shutting down)
         outcome, reason = RunOutcome.INTERRUPTED, "interrupted (Ctrl-C)"
     except BaseException as exc:  # a bug, or the caller's status/event source raised
@@ -518,6 +544,8 @@ def run_mission(
             reason=reason or "interrupted",
             overruns=rec.overruns,
             max_tick_wall_s=rec.max_tick_wall_s,
+            ended_by=ended_by,
+            last_resort=last_resort,
         )
         if log is not None:
             try:
@@ -525,6 +553,86 @@ def run_mission(
             finally:
                 log.close()
     return summary
+
+
+def _land(adapter: Adapter, clock: Clock, k: int, rec: _Recorder, signals: Mapping[str, Any],
+          telemetry_hz: float, cause: str, status: Callable[[float, str], None] | None,
+          on_tick: Callable[[float, str, Mapping[str, Any]], None] | None
+          ) -> tuple[dict[str, Any], float]:
+    """The last resort (S24): the mission is over (its behavior stopped) and the vehicle is
+    still flying under nobody's control. Tick the adapter's last resort from tick ``k`` until
+    the vehicle is down and disarmed, the pilot has it, or LAST_RESORT_MAX_S pass. Returns the
+    record for the summary (with the ticks it ran) and the time it ended."""
+    t = clock.time_of(k)
+    plan = adapter.last_resort()
+    record: dict[str, Any] = {"cause": cause, "started_s": t, "ended_s": t, "ticks": 0,
+                              "description": plan.description if plan else None}
+    rec.write({"type": "last_resort", "t": t, "phase": "begin", "cause": cause,
+               "description": record["description"]})
+    if plan is None:
+        record["result"] = "unavailable"
+        rec.write({"type": "last_resort", "t": t, "phase": "end", "result": "unavailable"})
+        return record, t
+    clock.unwake()  # after a Ctrl-C: land at the platform's pace, not as fast as it answers
+    result = "timed_out"
+    tele_next = 0
+    try:
+        plan.begin(t, signals)
+        deadline = t + LAST_RESORT_MAX_S
+        while True:
+            clock.wait_for(k)
+            t = clock.time_of(k)
+            observation = _observe(adapter, t)
+            rec.obs(t, observation)
+            if not under_nobodys_control(observation):
+                result = "landed" if observation.get("autopilot.armed") is not True else "pilot"
+                break
+            if t > deadline:
+                break
+            step = plan.step(t, observation)
+            _command(adapter, t, step.commands, rec, "last_resort")
+            record["ticks"] += 1
+            if telemetry_hz > 0 and t * telemetry_hz + 1e-9 >= tele_next:
+                rec.write({"type": "telemetry", "t": t, "state": "last_resort",
+                           "signals": dict(observation), "commands": dict(step.commands)})
+                tele_next = math.floor(t * telemetry_hz + 1e-9) + 1
+            if status is not None:
+                status(t, "last_resort")
+            if on_tick is not None:  # the plot and video show the landing too
+                on_tick(t, "last_resort", observation)
+            k += 1
+    except KeyboardInterrupt:  # a second Ctrl-C: the operator stops the landing too
+        result = "interrupted"
+    except _AdapterFailed as exc:
+        result = "adapter_failed"
+        rec.fault(Fault(t, "last_resort", exc.where, str(exc), "" if isinstance(
+            exc.exc, AdapterError) else "".join(traceback.format_exception(exc.exc))))
+    record["ended_s"], record["result"] = t, result
+    rec.write({"type": "last_resort", "t": t, "phase": "end", "result": result})
+    return record, t
+
+
+_LAST_RESORT_RESULTS = {
+    "landed": "the last resort landed it and disarmed the motors",
+    "pilot": "the pilot took it over during the last resort",
+    "timed_out": "the last resort did not get it down in time; it may still be flying",
+    "unavailable": "the adapter has no last resort; it is still flying",
+    "interrupted": "the last resort was interrupted; it may still be flying",
+    "adapter_failed": "the adapter failed during the last resort; it may still be flying",
+}
+
+
+def _after_last_resort(reason: str, outcome: RunOutcome | None, record: Mapping[str, Any]
+                       ) -> tuple[str, RunOutcome]:
+    """The summary's reason and outcome once the last resort has run: a vehicle it did not
+    get down (or hand to the pilot) never ends a run that says success."""
+    result = str(record["result"])
+    text = (f"{reason}; the vehicle was still flying: {_LAST_RESORT_RESULTS[result]} "
+            f"({record['ended_s']:.2f} s)")
+    final = outcome or RunOutcome.INTERRUPTED
+    if result not in ("landed", "pilot") and final is RunOutcome.SUCCESS:
+        final = RunOutcome.FAILURE
+    return text, final
 
 
 def _observe(adapter: Adapter, t: float) -> Mapping[str, Any]:

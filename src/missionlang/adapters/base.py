@@ -11,6 +11,8 @@ event on replay); the default raises none.
 
 ``schedule_faults(faults)`` hands a simulated platform the faults it is to suffer (a scenario's
 ``fault`` steps); ``fault_kinds`` says which kinds it can (missionlang.faults).
+``last_resort()`` gives what lands the vehicle when a run would leave it flying under nobody's
+control (missionlang.adapters.last_resort).
 
 Imports only the signal and fault declarations; must not import the interpreter, runner or CLI.
 """
@@ -24,6 +26,11 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any, ClassVar
 
+from missionlang.adapters.last_resort import (
+    POSITION_LANDING_COMMANDS,
+    LastResort,
+    PositionLanding,
+)
 from missionlang.faults import Fault, fault_problems
 from missionlang.signals import SignalCatalogue
 
@@ -66,6 +73,9 @@ class Adapter(ABC):
     summary: ClassVar[str] = ""
     #: The kinds of missionlang.faults.FAULT_KINDS this adapter can inject.
     fault_kinds: ClassVar[frozenset[str]] = frozenset()
+    #: Whether a vehicle flies on this platform (the replay of a log flies nothing): a run that
+    #: ends with it in the air under nobody's control hands it to :meth:`last_resort`.
+    flies: ClassVar[bool] = True
 
     def __init__(self, *, seed: int = 0, world: Path | None = None, rate_hz: float = 50.0,
                  events: Collection[str] = ()) -> None:
@@ -133,6 +143,22 @@ class Adapter(ABC):
         """What the world's own probabilities have injected so far, by name (counts; the
         scheduled faults are the runner's record). A campaign reports them beside its rates,
         so a reader sees the faults the recovery met. Empty for a platform without any."""
+        return {}
+
+    def last_resort(self) -> LastResort | None:
+        """A fresh last resort for this vehicle (docs/semantics.md S24): the generic
+        :class:`~missionlang.adapters.last_resort.PositionLanding` when the adapter has a
+        position loop, else None (the runner then reports the vehicle left flying).
+        A real platform overrides it with its autopilot's own land mode."""
+        capabilities = self.capabilities()
+        if POSITION_LANDING_COMMANDS <= capabilities:
+            return PositionLanding(disarm="motors" in capabilities)
+        return None
+
+    def task_truth(self) -> Mapping[str, Any]:
+        """The platform's own ground truth of the task, where it knows one (a simulation): what
+        a campaign checks a mission's reported success against. ``packages`` and
+        ``packages_on_slots``, ``sensor_on_wall``; empty (nothing known) by default."""
         return {}
 
     def poll_events(self, t: float) -> Sequence[str]:

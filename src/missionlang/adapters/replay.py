@@ -33,6 +33,7 @@ _SLACK_S = 1e-9  # times are k / rate_hz on both sides; the slack only forgives 
 class ReplayAdapter(Adapter):
     name = "replay"
     summary = "Play back the observations and events recorded in a run log (--world RUN.jsonl)."
+    flies = False  # a recording: the run's own last resort is in the log it plays back
 
     def __init__(self, *, seed: int = 0, world: Path | None = None, rate_hz: float = 50.0,
                  events: Collection[str] = ()) -> None:

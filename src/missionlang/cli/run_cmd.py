@@ -150,6 +150,11 @@ def report(summary: RunSummary, log: Path | None) -> str:
         shown = ", ".join(f"{u['event']} at {u['t']:g} s" for u in summary.unhandled_events[:10])
         more = len(summary.unhandled_events) - 10
         lines.append(f"  unhandled     {shown}" + (f" (+{more} more)" if more > 0 else ""))
+    lr = summary.last_resort
+    if lr is not None:
+        lines.append(f"  last resort   {lr['result']} at {lr['ended_s']:.3f} s (from "
+                     f"{lr['started_s']:.3f} s, after the run ended by {lr['cause']}"
+                     + (f"; {lr['description']}" if lr.get("description") else "") + ")")
     lines.append(f"  faults        {len(summary.faults) or 'none'}")
     for f in summary.faults[:_SHOWN_FAULTS]:
         lines.append(f"    {f['t']:9.3f} s  {f['state'] or '-'} [{f['where']}]: {f['message']}")
