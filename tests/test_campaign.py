@@ -296,7 +296,11 @@ def test_trials_are_the_same_for_one_and_two_workers(pick_files: tuple[Path, Pat
         m = r["metrics"]
         assert m["packages"] == 1 and m["packages_attempted"] == 1
         if r["outcome"] == "success":
-            assert m["end_to_end"] and m["picks"][0]["attempts"] == 1
+            # The scripted mission says success, but nothing moved the package: the sim's
+            # ground truth makes it a false success, not end-to-end.
+            assert m["packages_placed"] == 1 and m["false_success"]
+            assert m["truth"] == {"packages": 1, "packages_on_slots": 0}
+            assert not m["end_to_end"] and m["picks"][0]["attempts"] == 1
             assert m["picks"][0]["time_s"] == pytest.approx(0.3, abs=0.03)
         else:  # two retries, then the budget is spent
             assert not m["end_to_end"] and m["picks"][0]["attempts"] == 3

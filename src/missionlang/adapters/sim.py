@@ -531,6 +531,32 @@ class SimAdapter(Adapter):
             counts["adhesion_failures"] = self.adhesive.failures
         return counts
 
+    def task_truth(self) -> Mapping[str, Any]:
+        """The world's ground truth of the task now (docs/campaigns.md): each package is on
+        its slot when it rests on the board of the slot its destination names (its bottom
+        within 2 cm of the board, its centre within the slot's width, upright within 10 deg,
+        still, and not in the gripper); the sensor payload is on the wall when it is stuck
+        there and out of the gripper. Keys: ``packages``, ``packages_on_slots`` (with a
+        package world), ``sensor_on_wall`` (with a wall)."""
+        truth: dict[str, Any] = {}
+        w = self.world_model
+        if w.packages and w.shelf is not None:
+            slots = {slot.marker_id: slot for slot in w.shelf.slots}
+            held = self.gripper.attached_body
+            placed = 0
+            for package, body in zip(w.packages, self.package_bodies, strict=True):
+                slot = slots[package.destination]
+                bottom = body.position.y - package.height_m / 2
+                if (body is not held and abs(bottom - slot.z_m) <= 0.02
+                        and abs(body.position.x - slot.x_m) <= slot.width_m / 2
+                        and abs(math.remainder(body.angle, 2 * math.pi)) <= math.radians(10)
+                        and body.velocity.length < 0.05):
+                    placed += 1
+            truth["packages"], truth["packages_on_slots"] = len(w.packages), placed
+        if self.adhesive is not None:
+            truth["sensor_on_wall"] = bool(self.adhesive.stuck and not self.gripper.attached)
+        return truth
+
     def close(self) -> None:
         self._closed = True
 

@@ -25,7 +25,10 @@ Definitions (docs/campaigns.md repeats them):
   ``reaching_post_place_waypoint``) that follows a successful pick not yet placed.
 * **End-to-end success**: the run reached a ``final: success`` state (outcome ``success``) and
   placed every package of its world; for a mission without a ``pick_start`` state the
-  packages are not asked for (``packages=None``) and success alone counts.
+  packages are not asked for (``packages=None``) and success alone counts. Where the platform
+  knows the ground truth (``Adapter.task_truth``: the sim), it must agree — every package
+  resting on its slot, the sensor stuck on the wall; a success it does not confirm is a
+  **false success**, reported and not counted.
 * **Tracking errors** (mean absolute error while flying): over the sampled ticks whose
   innermost state runs a flight behavior (:data:`FLIGHT_BEHAVIORS`; the trial resolves them to
   state names), from the first source that a flying tick publishes, in this order:
@@ -156,6 +159,9 @@ class TrialMetrics:
     packages: int | None
     end_to_end: bool
     tracking: Tracking
+    #: The mission said success and the platform's ground truth says the task is not done.
+    false_success: bool = False
+    truth: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def picked(self) -> int:
@@ -174,6 +180,8 @@ class TrialMetrics:
             "packages_picked": self.picked,
             "packages_placed": self.placed,
             "end_to_end": self.end_to_end,
+            "false_success": self.false_success,
+            "truth": dict(self.truth),
             "picks": [{"start_s": p.start_s, "attempts": p.attempts, "picked": p.picked,
                        "time_s": p.time_s} for p in self.picks],
             "tracking": {"source": tr.source, "ticks": tr.ticks, "x_m": tr.x_m,
@@ -297,16 +305,30 @@ def tracking_errors(samples: Iterable[Sample], flying_states: Iterable[str] | No
                     counts=dict(counts))
 
 
+def truth_agrees(truth: Mapping[str, Any] | None) -> bool:
+    """Whether the platform's ground truth (``Adapter.task_truth``) confirms the task done:
+    every package on its slot, the sensor on the wall; True when it knows nothing."""
+    if not truth:
+        return True
+    if "packages_on_slots" in truth and truth["packages_on_slots"] < truth.get("packages", 0):
+        return False
+    return truth.get("sensor_on_wall", True) is True
+
+
 def trial_metrics(transitions: Sequence[Mapping[str, Any]], samples: Iterable[Sample], *,
                   outcome: str, config: MetricConfig = MetricConfig(),
                   packages: int | None = None,
-                  flying_states: Iterable[str] | None = None) -> TrialMetrics:
+                  flying_states: Iterable[str] | None = None,
+                  truth: Mapping[str, Any] | None = None) -> TrialMetrics:
     """Every metric of one trial. ``packages``: how many the world holds (``None``: the
     mission picks none, end-to-end is the outcome alone); ``flying_states``: the states whose
-    ticks count for the tracking errors (``None``: all)."""
+    ticks count for the tracking errors (``None``: all); ``truth``: the platform's ground
+    truth at the end (a success it does not confirm is a *false success*: not end-to-end)."""
     picks = package_picks(transitions, config)
     placed = placements(transitions, config)
-    end_to_end = outcome == "success" and (packages is None or placed >= packages)
+    reported = outcome == "success" and (packages is None or placed >= packages)
+    false_success = outcome == "success" and not truth_agrees(truth)
     return TrialMetrics(outcome=outcome, picks=picks, placed=placed, packages=packages,
-                        end_to_end=end_to_end,
-                        tracking=tracking_errors(samples, flying_states))
+                        end_to_end=reported and not false_success,
+                        tracking=tracking_errors(samples, flying_states),
+                        false_success=false_success, truth=dict(truth or {}))

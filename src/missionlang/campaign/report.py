@@ -327,7 +327,9 @@ def markdown(result: Mapping[str, Any], compare: Mapping[str, Any] | None = None
                                  for part in src.split("+")) + ".")
         outcomes = ", ".join(f"{k} {v}" for k, v in res["summary"]["outcomes"].items())
         lines.append(f"Outcomes of {_name(res)}: {outcomes or 'none'}; retries "
-                     f"{res['summary']['retries']}.")
+                     f"{res['summary']['retries']}; false successes (success reported, the "
+                     f"sim's ground truth disagrees; not end-to-end) "
+                     f"{res['summary'].get('false_successes', 0)}.")
         chance = _chance_text(res["summary"].get("chance_faults") or {})
         if chance:
             lines.append(f"Chance faults the world injected in {_name(res)}: {chance}.")

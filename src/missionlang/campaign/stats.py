@@ -106,5 +106,7 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "mae_source": "+".join(sorted(sources)) if sources else "none",
         "outcomes": dict(sorted(Counter(r["outcome"] for r in records).items())),
         "errors": sum(1 for r in records if r.get("error")),
+        # success reported, ground truth disagrees (counted as failures in end_to_end)
+        "false_successes": sum(1 for r in records if r["metrics"].get("false_success")),
         "chance_faults": dict(sorted(chance.items())),
     }

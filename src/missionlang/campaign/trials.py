@@ -187,7 +187,8 @@ def _trial(spec: TrialSpec) -> dict[str, Any]:
     summary = run_mission(mission, adapter, seed=spec.seed, until_s=spec.until_s,
                           telemetry_hz=0.0, on_tick=on_tick)
     metrics = trial_metrics(summary.transitions, samples, outcome=summary.outcome.value,
-                            config=config, packages=packages, flying_states=flying)
+                            config=config, packages=packages, flying_states=flying,
+                            truth=adapter.task_truth())
     return {"outcome": summary.outcome.value, "final_state": summary.final_state,
             "reason": summary.reason, "sim_time_s": summary.sim_time_s,
             "ticks": summary.ticks, "faults": len(summary.faults), "error": None,
