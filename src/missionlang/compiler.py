@@ -24,7 +24,7 @@ from missionlang.actions import ActionSpec, actions
 from missionlang.behavior import UNIT_KEYWORD, Behavior, outcomes_of
 from missionlang.diagnostics import Diagnostic, JsonPath, Severity, suggestion_hint
 from missionlang.guards import CheckedValue, GuardError, check_guard, check_value, parse_guard
-from missionlang.loader import SourceMap, load_file, load_text
+from missionlang.loader import SourceMap, load_file, load_text, path_problem
 from missionlang.registry import PluginLoadError, Registry, UnknownPlugin, behaviors
 from missionlang.schema import ValueChecker, validate_data
 from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue, SignalSpec, SignalType
@@ -630,6 +630,12 @@ class _Compiler:
 
     def contained_path(self, unit: _Unit, raw: str, path: JsonPath, what: str
                        ) -> Path | None:
+        problem = path_problem(unit.path.parent / raw)
+        if problem is not None and "no such file" not in problem:
+            # a NUL byte, a symlink loop, a device or a FIFO: never resolved or opened
+            self.problems.add(unit, path, "ML307", f"{what} '{raw}' cannot be read: {problem}",
+                              hint="name a regular .yaml file")
+            return None
         target = (unit.path.parent / raw).resolve()
         if not target.is_relative_to(self.root_dir):
             self.problems.add(unit, path, "ML308", f"{what} '{raw}' is outside the mission's "

@@ -9,8 +9,11 @@ Imports only the diagnostics module; must not import schema, compiler or anythin
 
 from __future__ import annotations
 
+import errno
 import math
+import os
 import re
+import stat
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -117,9 +120,39 @@ class _Stop(Exception):
     """Ends loading at the first problem that makes the rest of the stream meaningless."""
 
 
+def path_problem(path: Path | str, *, folder_ok: bool = False) -> str | None:
+    """Why ``path`` cannot be read as an input file (None when it can): a NUL byte in it, a
+    loop of symbolic links, nothing there, or something that is not a regular file (a
+    folder unless ``folder_ok``, a device such as /dev/zero, a FIFO, a socket), which a read
+    could block on or never finish."""
+    text = str(path)
+    if "\x00" in text:
+        return f"the path {text!r} contains a NUL byte"
+    try:
+        mode = os.stat(text).st_mode
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            return f"{text}: a loop of symbolic links"
+        if exc.errno in (errno.ENOENT, errno.ENOTDIR):
+            return f"no such file or folder: {text}" if folder_ok else f"no such file: {text}"
+        return f"{text}: {exc.strerror or exc}"
+    except ValueError as exc:  # an embedded NUL the check above did not see (bytes paths)
+        return f"{text}: {exc}"
+    if stat.S_ISREG(mode) or (folder_ok and stat.S_ISDIR(mode)):
+        return None
+    what = ("a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+            else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+            else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+    return f"{text} is {what}, not a file that can be read"
+
+
 def read_source(path: Path, display: str | None = None) -> tuple[str | None, list[Diagnostic]]:
-    """Read a file as UTF-8 text within the size bound."""
+    """Read a regular file as UTF-8 text within the size bound (never a device or a FIFO,
+    never more than the bound)."""
     name = display or str(path)
+    problem = path_problem(path)
+    if problem is not None:
+        return None, [Diagnostic(name, 0, 0, "ML112", f"cannot read the file: {problem}")]
     try:
         size = path.stat().st_size
     except OSError as exc:
@@ -134,7 +167,8 @@ def read_source(path: Path, display: str | None = None) -> tuple[str | None, lis
             )
         ]
     try:
-        raw = path.read_bytes()
+        with open(path, "rb") as handle:  # bounded: a file that grows is cut at the limit
+            raw = handle.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         return None, [Diagnostic(name, 0, 0, "ML112", f"cannot read the file: {exc.strerror}")]
     return decode(raw, name)

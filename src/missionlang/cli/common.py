@@ -10,10 +10,14 @@ YAML_SUFFIXES = (".yaml", ".yml")
 
 
 def existing_paths(paths: list[Path]) -> list[Path]:
-    """The paths, or a usage error (exit code 1) naming the first that does not exist."""
-    missing = [p for p in paths if not p.exists()]
-    if missing:
-        raise typer.BadParameter(f"no such file or folder: {missing[0]}", param_hint="PATHS")
+    """The paths, or a usage error (exit code 1) naming the first that cannot be read: missing,
+    a NUL byte, a symlink loop, a device or a FIFO (folders are fine)."""
+    from missionlang.loader import path_problem
+
+    for p in paths:
+        problem = path_problem(p, folder_ok=True)
+        if problem is not None:
+            raise typer.BadParameter(problem, param_hint="PATHS")
     return paths
 
 

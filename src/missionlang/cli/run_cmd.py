@@ -233,18 +233,20 @@ def _run(mission_path: Path, adapter_name: str | None, world: Path | None, seed:
     from missionlang.adapters import AdapterError, adapters, choose_adapter
     from missionlang.compiler import compile_file
     from missionlang.diagnostics import Severity, render_text
+    from missionlang.loader import path_problem
     from missionlang.registry import PluginLoadError, UnknownPlugin
     from missionlang.runner import InteractiveEvents, load_events, run_mission
 
-    if not mission_path.is_file():
-        raise typer.BadParameter(f"no such file: {mission_path}", param_hint="MISSION")
+    problem = path_problem(mission_path)
+    if problem is not None:
+        raise typer.BadParameter(problem, param_hint="MISSION")
     until_s = _quantity(until, "a duration", "--until", "s", positive=False) \
         if until is not None else None
     telemetry_hz = _quantity(telemetry_rate, "a rate", "--telemetry-rate", "Hz",
                              positive=False)
     for option, path in (("--events", events), ("--world", world)):
-        if path is not None and not path.is_file():
-            raise typer.BadParameter(f"no such file: {path}", param_hint=option)
+        if path is not None and (problem := path_problem(path)) is not None:
+            raise typer.BadParameter(problem, param_hint=option)
     for option, path in (("--log", log), ("--summary-json", summary_json)):
         if path is not None and not path.parent.is_dir():
             raise typer.BadParameter(f"no such folder: {path.parent}", param_hint=option)
@@ -382,11 +384,19 @@ def _run(mission_path: Path, adapter_name: str | None, world: Path | None, seed:
         except OSError as exc:
             _fail(f"--plot: cannot write {plot}: {exc.strerror or exc}")
             code = code or 1
+    failed_summary, failure = False, ""
     if summary_json is not None:
         data: dict[str, Any] = summary.to_json()
-        summary_json.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        try:
+            summary_json.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        except OSError as exc:  # a full disk, a read-only folder: the report still comes
+            failed_summary = True
+            code = code or 1
+            failure = f"--summary-json: cannot write {summary_json}: {exc.strerror or exc}"
     if not quiet:
         typer.echo(report(summary, log))
         for line in written:
             typer.echo(line)
+    if failed_summary:
+        _fail(failure)
     return code
