@@ -32,6 +32,8 @@ from missionlang.units import DIMENSIONLESS, Dim, Quantity, UnitError, describe,
 from missionlang.units import parse_unit as _parse_unit
 
 # The compiler's vocabulary; tests tie these to the schema so the two cannot drift apart.
+#: The highest tick rate a mission may ask for (the sim's physics steps at 1 kHz).
+MAX_RATE_HZ = 1000.0
 MISSION_KEYS = frozenset({"missionlang", "name", "description", "rate", "adapter", "world",
                           "params", "events", "variables", "initial", "safe_state", "interrupts",
                           "states"})
@@ -291,6 +293,13 @@ class _Compiler:
         rate = self.quantity(root, data.get("rate", DEFAULT_RATE_HZ), _HERTZ, ("rate",))
         if rate is not None and rate <= 0:
             self.problems.add(root, ("rate",), "ML306", "the tick rate must be positive")
+        elif rate is not None and rate > MAX_RATE_HZ:
+            # each tick is a full interpreter step: a rate past the simulation's own physics
+            # rate never finishes a second of mission time
+            self.problems.add(root, ("rate",), "ML306", f"the tick rate must be at most "
+                              f"{MAX_RATE_HZ:g} Hz, got {rate:g} Hz",
+                              hint="missions tick at 10-100 Hz (the paper's system: 50 Hz)")
+            rate = None
         world = None
         if "world" in data:
             world_path = self.contained_path(root, data["world"], ("world",), what="world file")

@@ -27,6 +27,8 @@ MAX_FILE_BYTES = 2 * 1024 * 1024
 MAX_DEPTH = 64
 # Nodes the data may hold once every alias is expanded; a 500-state mission is ~20k.
 MAX_EXPANDED_NODES = 200_000
+#: Characters of a string that count as one value towards MAX_EXPANDED_NODES.
+_CHARS_PER_VALUE = 256
 
 _Parser = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
@@ -46,6 +48,7 @@ _INT = re.compile(r"[-+]?[0-9]+\Z")
 _HEX = re.compile(r"0x[0-9a-fA-F]+\Z")
 _OCT = re.compile(r"0o[0-7]+\Z")
 _FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?\Z")
+_MAX_INT = 10**300  # a larger integer is no quantity a mission means
 _NONFINITE = re.compile(r"[-+]?\.(inf|Inf|INF|nan|NaN|NAN)\Z")
 
 
@@ -484,14 +487,17 @@ class _Builder:
         self.expanded += 1
         if self.expanded > MAX_EXPANDED_NODES:
             self.count(0, mark)
+        # A long string counts as many values, so that aliases of it cannot multiply memory
+        # (one 500 KB string aliased 1,000 times would be 500 MB of text).
+        weight = 1 + len(event.value) // _CHARS_PER_VALUE
         if not stack:
             value = self.resolve(event, ())
             self.source.values[()] = Mark(mark.line + 1, mark.column + 1)
-            self.place(value, mark, 1, event.anchor)
+            self.place(value, mark, weight, event.anchor)
             return
         top = stack[-1]
         container = top.container
-        top.size += 1
+        top.size += weight
         if type(container) is list:
             path = (*top.path, len(container))
             value = self.resolve(event, path)
@@ -507,7 +513,7 @@ class _Builder:
             container[top.key] = value
             top.key = _NO_KEY
         if event.anchor is not None:
-            self.anchors[event.anchor] = (value, 1)
+            self.anchors[event.anchor] = (value, weight)
 
     def alias(self, event: Any) -> None:
         if event.anchor not in self.anchors:
@@ -532,12 +538,16 @@ class _Builder:
             return _WORDS[text]
         first = text[:1]
         if first.isdigit() or first in "+-.":
-            if _INT.match(text):
-                return int(text)
-            if _HEX.match(text):
-                return int(text, 16)
-            if _OCT.match(text):
-                return int(text[2:], 8)
+            if _INT.match(text) or _HEX.match(text) or _OCT.match(text):
+                number_int = (int(text) if _INT.match(text) else int(text, 16)
+                              if _HEX.match(text) else int(text[2:], 8))
+                if abs(number_int) > _MAX_INT:  # float() of it would overflow or be inf
+                    self.fail(event.start_mark, "ML111", f"'{text[:40]}"
+                              f"{'...' if len(text) > 40 else ''}' is too large to be a finite "
+                              "number", hint="numbers in mission files stay below 1e300",
+                              path=path)
+                    return 0
+                return number_int
             if _FLOAT.match(text):
                 number = float(text)
                 if math.isinf(number):

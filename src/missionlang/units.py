@@ -450,8 +450,16 @@ def parse_unit(text: str) -> tuple[float, Dim]:
     factors take exponents ``^2``, ``^-1``, ``²`` or ``³``. An empty string or ``"1"`` is
     dimensionless with scale 1. Raises :class:`UnitError` with a did-you-mean hint.
     """
+    if not isinstance(text, str):  # a mapping or list from a file: no unit, and unhashable
+        raise UnitError(f"a unit is text such as 'm' or 'm/s', got {_kind_of(text)}",
+                        hint="write the unit as text, e.g. unit: m")
     scale, dim = _parse_unit_exact(text)
     return float(scale), dim
+
+
+def _kind_of(value: object) -> str:
+    return {dict: "a mapping", list: "a list", bool: "true or false"}.get(
+        type(value), type(value).__name__)
 
 
 def _to_si(value: float, scale: Fraction) -> float:
