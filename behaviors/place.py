@@ -9,7 +9,10 @@ label marker, so it neither hides the label from the camera nor hangs off the bo
 
 Once the vehicle has stayed within ``tolerance`` of the goal, slow, for ``dwell``, it commands
 ``gripper: release`` (the magnet's polarity flip pushes the package off the pad), holds for
-``settle`` while the package drops onto the board, and ends with ``placed``. With ``align``
+``settle`` while the package drops onto the board, and ends with ``placed``. It releases only
+a package it holds: ``dropped`` when the gripper's switch (``gripper.engaged``) has been open
+for ``drop_after`` before the release (the package fell off the magnet on the way; a
+``placed`` then would report a package on its slot that is on the floor). With ``align``
 the goal is corrected so that the end effector (from the joint angles and the pitch) ends up
 ``pad_x`` ahead of the marker. ``lost`` when the slot's marker has not been seen for
 ``lost_after`` while the vehicle is still on its way to the goal; once there the (static)
@@ -66,14 +69,17 @@ class Place(Behavior):
         "settle": quantity_param("s", "How long to hold after the release before 'placed'",
                                  default=0.3, minimum=0.0, maximum=30.0),
         "lost_after": lost_after_param(1.5),
+        "drop_after": quantity_param("s", "How long the gripper's switch may be open before "
+                                     "the release until the package counts as dropped",
+                                     default=0.3, minimum=0.0, maximum=5.0),
         "controller": controller_param(),
     })
     success_outcomes = ("placed",)
-    failure_outcomes = ("lost",)
-    reads = (*FLIGHT_READS, "camera.detections", "target.destination")
+    failure_outcomes = ("lost", "dropped")
+    reads = (*FLIGHT_READS, "camera.detections", "target.destination", "gripper.engaged")
     publishes = flight_publishes("place")
     can_block = True
-    needs = {"marker": "lost", "arm_power": None, "sdk_mode": None}
+    needs = {"marker": "lost", "gripper": "dropped", "arm_power": None, "sdk_mode": None}
 
     @classmethod
     def prepare(cls, params: Mapping[str, Any]) -> None:
@@ -85,12 +91,14 @@ class Place(Behavior):
         self._params: Mapping[str, Any] = {}
         self._released_s: float | None = None
         self._last_t: float | None = None
+        self._open_since: float | None = None  # the switch open, before the release
         self._arm = ArmGeometry(0.30, 0.25, 0.10)
 
     def start(self, ctx: BehaviorContext, params: Mapping[str, Any], t: float) -> None:
         self._params = params
         self._released_s = None
         self._last_t = None
+        self._open_since = None
         self._arm = ArmGeometry.from_params(params)
         self._servo = FrameServo()
         slot = marker_id_of(params)
@@ -107,11 +115,19 @@ class Place(Behavior):
         commands["arm_cartesian"] = [float(p["arm_x"]), float(p["arm_z"])]
         status: Status | str = Status.RUNNING
         assert servo.track is not None
+        holding = signals.get("gripper.engaged") is True
+        if self._released_s is None:
+            self._open_since = None if holding else (
+                t if self._open_since is None else self._open_since)
         if self._released_s is not None:
             if t - self._released_s >= float(p["settle"]):
                 status = "placed"
+        elif self._open_since is not None and t - self._open_since >= float(p["drop_after"]):
+            status = "dropped"
         elif servo.track.unseen_s(t) > float(p["lost_after"]) and not servo.approached(t):
             status = "lost"
+        elif not holding:
+            pass  # the switch is open: no release until it closes again or counts as dropped
         elif servo.reached(t, signals, float(p["tolerance"]), float(p["velocity_tolerance"]),
                            float(p["dwell"])):
             self._released_s = t

@@ -270,6 +270,11 @@ states:
         to: reaching_post_place_waypoint
         do:
           - set: {placed: "var.placed + 1"}
+      - outcome: dropped
+        to: reset_visual_servoing
+        recovery: true
+        retry: {max: $pick_retries, then: giving_up}
+        description: The package fell off the magnet before the release; pick it again.
       - outcome: lost
         to: pre_place
         recovery: true

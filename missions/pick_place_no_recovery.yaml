@@ -222,6 +222,10 @@ states:
         to: reaching_post_place_waypoint
         do:
           - set: {placed: "var.placed + 1"}
+      - outcome: dropped
+        to: hovering
+        do:
+          - set: {failed: true}
       - outcome: lost
         to: hovering
         do:

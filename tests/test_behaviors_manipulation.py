@@ -76,7 +76,7 @@ def test_declarations() -> None:
     assert set(outcomes_of(SelectPackage)) == {"selected", "none_visible", "error"}
     assert set(outcomes_of(VisualServo)) == {"reached", "lost", "error"}
     assert set(outcomes_of(PokeGrasp)) == {"grasped", "lost", "error"}
-    assert set(outcomes_of(Place)) == {"placed", "lost", "error"}
+    assert set(outcomes_of(Place)) == {"placed", "lost", "dropped", "error"}
     assert set(outcomes_of(TrackRoi)) == {"tracked", "lost", "error"}
     assert set(outcomes_of(Press)) == {"contact", "error"}
     assert set(outcomes_of(CheckAdhesion)) == {"adhered", "detached", "error"}
@@ -447,10 +447,20 @@ def test_place_puts_the_package_on_its_slot(placed: Run) -> None:
 
 
 def test_place_is_lost_without_the_slot_marker(worlds: dict[str, Path]) -> None:
-    run = Run(_chain([("place", "place", {"marker": 21, "lost_after": "1 s"}, "placed")]),
+    # nothing in the gripper here: drop_after keeps 'dropped' out of the way of 'lost'
+    run = Run(_chain([("place", "place", {"marker": 21, "lost_after": "1 s",
+                                          "drop_after": "5 s"}, "placed")]),
               worlds["shelf"], 10.0, faults=(Fault("marker_lost", 0.0, 10.0, {"marker": 21}),))
     assert run.final == "place_lost"
     assert run.ticks[-1][0] == pytest.approx(1.0, abs=0.1)
+
+
+def test_place_does_not_place_a_package_it_does_not_hold(worlds: dict[str, Path]) -> None:
+    """The switch open before the release: 'dropped' after drop_after, not 'placed'."""
+    run = Run(_chain([("place", "place", {"marker": 21, "drop_after": "0.5 s"}, "placed")]),
+              worlds["shelf"], 10.0)
+    assert run.final == "place_dropped"
+    assert run.ticks[-1][0] == pytest.approx(0.5, abs=0.05)
 
 
 # ---------------------------------------------------------------------- the wall
