@@ -700,6 +700,11 @@ FORCE_LOOP_KI_PER_S2 = 8.0
 CONTACT_ONSET_N = 0.5
 
 
+#: Along the force loop's direction, a speed this far beyond the one asked for (either way)
+#: means free motion, not a contact (m/s).
+FREE_MOTION_M_S = 0.05
+
+
 class ForceLoop:
     """Move along the unit horizontal ``direction`` at ``speed_m_s`` (negative: away from it)
     with the acceleration along it limited to ``force_n / mass_kg``; hold the other axes at
@@ -762,6 +767,13 @@ class ForceLoop:
         held_back = sign * force_n < -CONTACT_ONSET_N
         grow = sign * FORCE_LOOP_KI_PER_S2 * error * dt
         if grow > 0.0 and not held_back:
+            grow = 0.0
+        forward = sign * v_along  # the speed along the motion asked for
+        if forward < -FREE_MOTION_M_S or forward > abs(self._speed) + FREE_MOTION_M_S:
+            # Pushed back, or moving faster than asked: nothing to press against. A push (a
+            # person, a gust) reads as the wall pushing back, and an integral built against it
+            # would slam the vehicle into the wall once it stops (found by the fault matrix).
+            self._integral = 0.0
             grow = 0.0
         self._integral = min(self._limit, max(0.0, self._integral + grow))
         push = sign * self._integral + FORCE_LOOP_KV_PER_S * error

@@ -99,6 +99,14 @@ interrupts:
       - release
       - log: arm power lost, hovering
     description: Without arm power nothing can be picked or placed; hover until it is back, then go on.
+  - when: not imu.healthy or not position.healthy for 2 s
+    to: emergency_touchdown
+    except: [landed, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    do:
+      - log: the IMU or the position has been invalid for 2 s, landing where the vehicle is
+    description: >
+      A sensor that stays unhealthy (NaN, out of range, frozen) lands the vehicle where it is;
+      a shorter outage is flown through on the held last good values (S25).
   - event: land
     to: giving_up
     except: [landed, going_home, giving_up, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]

@@ -91,6 +91,15 @@ interrupts:
     do:
       - log: arm power lost before the wall, flying home with the sensor
     description: Before the wall, a lost arm power flies home with the sensor and lands.
+  - when: not imu.healthy or not position.healthy for 2 s
+    to: emergency_exit
+    except: [landed, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor]
+    do:
+      - log: the IMU or the position has been invalid for 2 s, leaving
+    description: >
+      A sensor that stays unhealthy (NaN, out of range, frozen) ends the placing: the safe
+      state lets go of the sensor if the vehicle is at the wall and lands at home; a shorter
+      outage is flown through on the held last good values (S25).
   - when: battery.percent < $min_battery
     to: going_home
     except: [landed, going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor,
@@ -146,6 +155,14 @@ states:
         to: tracking
         recovery: true
         retry: {max: $retries, then: going_home}
+      - when: var.at_wall and estimator.contact_force > 3 N for 1.5 s
+        to: post_place
+        description: >
+          Back from a press or a check, something holds the vehicle (the sensor stuck on the
+          wall after a check that misjudged it, still in the gripper): let go now. Hanging on
+          pins the vehicle to the wall through the stiff arm, its autopilot's disturbance
+          observer winds up, and once it lets go the vehicle pitches over into the wall
+          (found by the fault matrix, a 3 m/s gust towards the wall).
       - after: 25 s
         to: post_place
         description: >

@@ -117,3 +117,34 @@ def test_ctrl_c_in_a_behavior_is_still_the_operators(tmp_path: Path) -> None:
     assert mission is not None
     summary = run_mission(mission, Grounded())
     assert summary.outcome is RunOutcome.INTERRUPTED and summary.exit_code == 130
+
+
+class Wild(Behavior):
+    """Commands a thrust of 1e308: finite, and nonsense."""
+
+    name = "test_wild"
+    success_outcomes = ("done",)
+
+    def step(self, ctx: BehaviorContext, t: float) -> StepResult:
+        return StepResult(Status.RUNNING, {"rpyt": {"roll_rad": 0.0, "pitch_rad": 0.0,
+                                                    "yaw_rate_rad_s": 0.0,
+                                                    "thrust_normalised": 1e308}})
+
+
+@pytest.mark.parametrize("adapter_name", ["sim", "kinematic"])
+def test_a_command_out_of_its_range_is_rejected_as_a_fault(tmp_path: Path,
+                                                          adapter_name: str) -> None:
+    from missionlang.adapters import adapters
+
+    behaviors().register(Wild, replace=True)
+    try:
+        mission = compile_text(MISSION.replace("test_escaping", "test_wild"), name="m.yaml",
+                               base_dir=tmp_path).mission
+        assert mission is not None
+        adapter = adapters().get(adapter_name)(rate_hz=mission.rate_hz)
+        summary = run_mission(mission, adapter, until_s=0.5)
+    finally:
+        behaviors().unregister(Wild.name)
+    messages = [f["message"] for f in summary.faults if f["where"] == "command"]
+    assert messages and all("rpyt.thrust_normalised 1e+308 is outside its range [0, 100]" in m
+                            for m in messages)

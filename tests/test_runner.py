@@ -311,6 +311,27 @@ states:
     assert overruns[0]["t"] == pytest.approx(0.02)  # the first step
 
 
+def test_in_real_time_a_stalling_step_is_a_fault_the_mission_handles(tmp_path: Path) -> None:
+    """S26: on the wall clock a tick of 3 periods or more stops the behavior with 'error'."""
+    mission = _compile("""missionlang: 1
+name: sleepy
+initial: nap
+safe_state: stalled
+states:
+  nap:
+    behavior: test_sleepy
+    transitions:
+      - outcome: done
+        to: end
+  end: {final: success}
+  stalled: {final: failure}
+""", tmp_path)
+    summary = run_mission(mission, KinematicAdapter(), realtime=True, until_s=1.5)
+    assert summary.final_state == "stalled" and summary.outcome is RunOutcome.FAILURE
+    assert [f["where"] for f in summary.faults] == ["overrun"]
+    assert "more than 3 periods" in summary.faults[0]["message"]
+
+
 # ---------------------------------------------------------------------- events
 def test_events_script_loads_sorted_with_warnings(tmp_path: Path) -> None:
     script = tmp_path / "events.yaml"

@@ -200,14 +200,14 @@ def test_coverage_reports_recovery_edges_first(tmp_path: Path) -> None:
     result = CliRunner().invoke(app, ["test", str(repo_scenarios), "--coverage"])
     assert result.exit_code == 0, result.output
     out = result.output
-    assert "coverage of pick_place (missions/pick_place.yaml): recovery edges 14/14" in out
+    assert "coverage of pick_place (missions/pick_place.yaml): recovery edges 16/16" in out
     assert "coverage of preflight (missions/preflight.yaml): recovery edges 2/2" in out
-    assert "coverage of sensor_place (missions/sensor_place.yaml): recovery edges 9/9" in out
+    assert "coverage of sensor_place (missions/sensor_place.yaml): recovery edges 10/10" in out
     # One scenario alone leaves edges untaken: recovery edges first, the untaken ones first.
     one = CliRunner().invoke(app, ["test", str(repo_scenarios / "pick_place_marker_lost.yaml"),
                                    "--coverage"])
     report = one.output[one.output.index("coverage of pick_place"):].splitlines()
-    assert "recovery edges 1/14" in report[0]
+    assert "recovery edges 1/16" in report[0]
     lines = [line for line in report[1:] if line.strip()]
     kinds = ["recovery" in line.split("(")[0] for line in lines]
     assert kinds == sorted(kinds, reverse=True) and kinds.count(True) == 14

@@ -180,19 +180,18 @@ def test_commands_faults_outcomes_and_start_in(tmp_path: Path) -> None:
       - {command: gripper, value: release, count: 1}
       - {command: gripper, value: engage, never: true}
       - {command: arm_power, count: 1}
-      - {fault: command, in: hold, matching: "no command 'arm_power'", count: 1}
-      - {fault: true, never: true, within: [0.5 s, 60 s]}
+      - {fault: command, in: hold, never: true}
+      - {fault: true, never: true}
       - {state: done, within: [1.5 s, 1.5 s]}
     """
     assert run(tmp_path, body, "missions/faulty.yaml") == []
     failures = run(tmp_path, body.replace("value: release, count: 1", "value: engage")
-                   .replace("fault: command", "fault: step"), "missions/faulty.yaml")
+                   .replace("{command: arm_power, count: 1}", "{command: arm_power, count: 2}"),
+                   "missions/faulty.yaml")
     assert failures == [
         "line 9: expected command 'gripper' = 'engage' is sent at least once: it was sent 0 "
         "times (sent with 'release')",
-        "line 12: expected a 'step' fault in 'hold' saying 'no command 'arm_power'' is "
-        "reported 1 time: it was reported 0 times (other faults: command in 'hold': adapter "
-        "'kinematic' has no command 'arm_power')"]
+        "line 11: expected command 'arm_power' is sent 2 times: it was sent 1 time (at 0 s)"]
     # Started in hold with the variables a later phase would have: done at once.
     assert run(tmp_path, """
     start_in: hold

@@ -967,3 +967,78 @@ def test_s24_a_run_never_leaves_the_vehicle_flying(tmp_path: Path) -> None:
     assert summary.outcome is RunOutcome.SUCCESS and summary.ended_by == "last_resort"
     assert summary.last_resort is not None and summary.last_resort["result"] == "landed"
     assert adapter.vehicle.armed is False
+
+
+# ---------------------------------------------------------------------------------- S25
+def test_s25_an_unhealthy_sensor_holds_its_last_good_values(tmp_path: Path) -> None:
+    """A NaN altitude for 0.1 s: guards see the held value and position.healthy false."""
+    from collections.abc import Mapping as _Mapping
+
+    from missionlang.adapters.base import Adapter
+    from missionlang.runner import run_mission
+    from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue
+
+    class Glitch(Adapter):
+        name = "test_glitch"
+
+        def signals(self) -> SignalCatalogue:
+            return SignalCatalogue(STANDARD_SIGNALS[n] for n in ("pose.z", "autopilot.armed"))
+
+        def capabilities(self) -> frozenset[str]:
+            return frozenset()
+
+        def observe(self, t: float) -> _Mapping[str, Any]:
+            return {"pose.z": math.nan if 0.2 <= t < 0.3 else 1.0, "autopilot.armed": False}
+
+        def command(self, t: float, commands: _Mapping[str, Any]) -> None:
+            return None
+
+    text = """missionlang: 1
+name: s25
+initial: a
+states:
+  a:
+    transitions:
+      - when: not position.healthy
+        to: b
+  b:
+    transitions:
+      - when: pose.z != 1 m
+        to: wrong
+      - when: position.healthy
+        to: ok
+  ok: {final: success}
+  wrong: {final: failure}
+"""
+    result = compile_text(text, name="m.yaml", base_dir=tmp_path)
+    assert result.mission is not None, [str(d) for d in result.diagnostics]
+    summary = run_mission(result.mission, Glitch())
+    assert summary.final_state == "ok"
+    assert [(tr["to"], tr["t"]) for tr in summary.transitions] == [("b", 0.2), ("ok", 0.3)]
+
+
+# ---------------------------------------------------------------------------------- S26
+def test_s26_a_stalling_behavior_is_a_fault_on_the_wall_clock(
+        registry: Registry[type[Behavior]]) -> None:
+    """The runner turns a real-time tick of more than 3 periods into the behavior's error."""
+    from missionlang import runner
+
+    assert runner.OVERRUN_FAULT_TICKS == 3
+    run = Run("""
+initial: a
+safe_state: stalled
+states:
+  a:
+    behavior: script
+    with: {after: 10 s}
+    transitions:
+      - outcome: done
+        to: b
+  b: {final: success}
+  stalled: {final: failure}
+""", registry)
+    rec = runner._Recorder(None)
+    runner._overran(run.interp, 0.1, 0.1, 0.02, rec)
+    assert [f["where"] for f in rec.faults] == ["overrun"]
+    run.tick()
+    assert run.leaf == "stalled" and run.results[-1].finished is not None

@@ -342,9 +342,14 @@ def test_manual_mode_ignores_sdk_commands() -> None:
     assert v.attitude_rad == (0.0, 0.0, 0.0)
     assert abs(v.position_m[2] - z0) < 1e-6
     assert v.signals()["autopilot.sdk_mode"] is False
-    v.set_sdk_mode(True)  # the pilot hands back: the last SDK command applies
+    # The pilot hands back: the command sent in manual mode is stale, not applied; the
+    # autopilot holds until a new command comes, which then applies.
+    v.set_sdk_mode(True)
     v.step_to(3.0)
-    assert v.attitude_rad[1] > 0.25 and v.position_m[2] > z0 + 1.0
+    assert abs(v.attitude_rad[1]) < 0.01 and abs(v.position_m[2] - z0) < 0.05
+    v.command(cmd(90.0, pitch=0.3, roll=-0.2, yaw_rate=1.0))
+    v.step_to(4.0)
+    assert v.attitude_rad[1] > 0.25 and v.position_m[2] > z0 + 0.5
 
 
 def test_the_pilot_brakes_and_holds_the_height_of_the_switch_with_a_payload() -> None:

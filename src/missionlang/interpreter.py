@@ -242,6 +242,11 @@ class Interpreter:
         return self._finished
 
     @property
+    def behavior_state(self) -> str | None:
+        """The state whose behavior is running, if one is."""
+        return self._running.state if self._running is not None else None
+
+    @property
     def signal_table(self) -> Mapping[str, Any]:
         """The table guards and behaviors read this tick: the observations, the behaviors'
         published signals and the variables (read-only)."""

@@ -36,7 +36,8 @@ __all__ = ["LOG_FORMAT", "NONFINITE_KEY", "RECORD_TYPES", "RunLogData", "RunLogE
 LOG_FORMAT = 1  # bumped when a record changes shape; the replay adapter checks it
 
 RECORD_TYPES = frozenset({"header", "obs", "event", "transition", "outcome", "unhandled_event",
-                          "fault", "log", "overrun", "telemetry", "last_resort", "end"})
+                          "fault", "log", "overrun", "telemetry", "last_resort", "health",
+                          "end"})
 
 
 class RunLogError(Exception):

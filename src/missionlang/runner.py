@@ -40,6 +40,7 @@ from missionlang.adapters.last_resort import under_nobodys_control
 from missionlang.behavior import Behavior
 from missionlang.clock import Clock, make_clock
 from missionlang.diagnostics import Diagnostic, Severity, suggestion_hint
+from missionlang.estimation.health import HealthMonitor
 from missionlang.interpreter import Fault, Interpreter, TickResult, TransitionRecord
 from missionlang.registry import Registry, behaviors
 from missionlang.runlog import LOG_FORMAT, RunLogWriter
@@ -58,6 +59,9 @@ __all__ = [
 ]
 
 DEFAULT_TELEMETRY_HZ = 10.0
+#: On the wall clock (--realtime), a tick this many periods long is a fault of the running
+#: behavior (S26): its state gets 'error', which the mission's policy handles.
+OVERRUN_FAULT_TICKS = 3
 #: The longest the last resort may take (mission time) to land a vehicle left flying.
 LAST_RESORT_MAX_S = 180.0
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
@@ -413,6 +417,7 @@ def run_mission(
     clock = clock or make_clock(mission.rate_hz, realtime=realtime)
     reg = registry or behaviors()
     interp = Interpreter(mission, registry=reg)
+    health = HealthMonitor()
     try:
         log = RunLogWriter(log_path) if log_path is not None else None
     except OSError:
@@ -460,7 +465,7 @@ def run_mission(
                     t = t_k
                     last_signals = observation
                     rec.obs(t, observation)
-                    signals = _estimate(t, observation, estimators, rec, leaf)
+                    signals = _estimate(t, observation, estimators, rec, leaf, health)
                     # External events, in a fixed order: script, stdin, platform.
                     due: list[tuple[str, str]] = []
                     while next_event < len(script) and \
@@ -490,6 +495,8 @@ def run_mission(
                     rec.max_tick_wall_s = max(rec.max_tick_wall_s, tick_wall_s)
                     if tick_wall_s > period_s:
                         rec.overrun(t, tick_wall_s, period_s)
+                        if clock.realtime and tick_wall_s > OVERRUN_FAULT_TICKS * period_s:
+                            _overran(interp, t, tick_wall_s, period_s, rec)
                     if status is not None:
                         status(t, leaf)
                     if on_tick is not None:  # with what behaviors published this tick
@@ -553,6 +560,21 @@ def run_mission(
             finally:
                 log.close()
     return summary
+
+
+def _overran(interp: Interpreter, t: float, tick_wall_s: float, period_s: float,
+             rec: _Recorder) -> None:
+    """S26: a tick that took OVERRUN_FAULT_TICKS periods or more of wall time, in real time, is
+    the running behavior's fault: reported, and its state ends with 'error' at its next step
+    (handled as its own error would be), so the mission's policy deals with a plugin that
+    stalls the loop."""
+    state = interp.behavior_state
+    if state is None or interp.finished is not None:
+        return
+    rec.fault(Fault(t, state, "overrun", f"the tick took {tick_wall_s * 1e3:.0f} ms, more than "
+                    f"{OVERRUN_FAULT_TICKS} periods ({OVERRUN_FAULT_TICKS * period_s * 1e3:.0f} "
+                    "ms) of the real-time loop: the behavior is stopped with 'error'"))
+    interp.force_outcome(state, "error")
 
 
 def _land(adapter: Adapter, clock: Clock, k: int, rec: _Recorder, signals: Mapping[str, Any],
@@ -654,12 +676,17 @@ def _poll_adapter(adapter: Adapter, t: float) -> Sequence[str]:
 
 
 def _estimate(t: float, observation: Mapping[str, Any], estimators: Sequence[Estimator],
-              rec: _Recorder, state: str) -> Mapping[str, Any]:
-    """The estimator stage of the loop: observation in, signal table out. With no estimators
-    (the case until the estimation issue lands) the observation is the signal table."""
-    if not estimators:
-        return observation
+              rec: _Recorder, state: str, health: HealthMonitor) -> Mapping[str, Any]:
+    """The estimator stage of the loop: observation in, signal table out. The health monitor
+    first (S25: an unhealthy sensor's signals hold their last good values, and
+    ``<sensor>.healthy`` says so), then the estimator hooks."""
     table = dict(observation)
+    table.update(health.update(t, table))
+    for change in health.changes:
+        rec.write({"type": "health", "t": change.t, "sensor": change.sensor,
+                   "healthy": change.healthy, "reason": change.reason})
+    if not estimators:
+        return table
     for estimator in estimators:
         try:
             table.update(estimator.update(t, table))

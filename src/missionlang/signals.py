@@ -149,6 +149,13 @@ class SignalCatalogue(Mapping[str, SignalSpec]):
         """Up to three declared names close to ``name``, best first, for did-you-mean hints."""
         others = [candidate for candidate in self._specs if candidate != name]
         close = difflib.get_close_matches(name, others, n=3, cutoff=0.6)
+        if close:  # only those nearly as close as the best: 'battery.percent', not also
+            # 'battery.healthy', for 'batery.percent'
+            def ratio(candidate: str) -> float:
+                return difflib.SequenceMatcher(None, name, candidate).ratio()
+
+            best = ratio(close[0])
+            close = [c for c in close if ratio(c) >= best - 0.15]
         # A missing prefix ("percent" for "battery.percent") is a common slip that difflib
         # ranks poorly; for dotted names the same last part is only a weak hint ("pos.z").
         tail = name.rsplit(".", 1)[-1]
@@ -212,6 +219,18 @@ def _standard() -> SignalCatalogue:
         ("estimator.contact_force.z", f, "N", "estimator", "estimated contact force z"),
         ("estimator.contact_force", f, "N", "estimator", "magnitude of the contact force"),
         ("tracking.error", f, "m", "core", "distance between the setpoint and the pose"),
+        # The health monitor's (S25): false while the sensor's values are NaN, out of range
+        # or frozen; its signals then hold their last good values.
+        ("imu.healthy", b, "", "core", "the IMU's attitude (pose.roll, pitch, yaw) is valid"),
+        ("position.healthy", b, "", "core",
+         "the position and velocity (pose.x, y, z, velocity.*, speed) are valid and not frozen"),
+        ("battery.healthy", b, "", "core", "the battery's readings are valid"),
+        ("arm.healthy", b, "", "core", "the arm's joint angles are valid"),
+        ("estimator.healthy", b, "", "core", "the thrust-gain and contact-force estimates are "
+         "valid"),
+        ("camera.healthy", b, "", "core",
+         "the camera's detections are valid and its newest frame at most 1 s old"),
+        ("depth.healthy", b, "", "core", "the depth sensor's points are valid"),
     ]
     return SignalCatalogue(
         SignalSpec(name, kind, unit, doc, source) for name, kind, unit, source, doc in rows

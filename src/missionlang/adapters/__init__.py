@@ -12,11 +12,13 @@ Imports the registry and the adapter interface; must not import the interpreter,
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from missionlang.adapters.base import Adapter, AdapterError, check_adapter_class
 from missionlang.registry import Registry
 
 __all__ = ["ADAPTER_GROUP", "DEFAULT_ADAPTER", "Adapter", "AdapterError", "adapters",
-           "choose_adapter"]
+           "choose_adapter", "mission_world"]
 
 ADAPTER_GROUP = "missionlang.adapters"
 
@@ -49,3 +51,17 @@ def choose_adapter(requested: str | None, mission_adapter: str | None,
         return DEFAULT_ADAPTER, (f"the mission asks for adapter '{mission_adapter}', which is "
                                  f"not installed; running on '{DEFAULT_ADAPTER}'")
     return DEFAULT_ADAPTER, None
+
+
+def mission_world(world: str | Path | None, mission_adapter: str | None, name: str,
+                  adapter_cls: type[Adapter]) -> Path | None:
+    """The mission's own ``world:`` for a run on adapter ``name``: given to the adapter the
+    mission names, and to one that reads that adapter's world files (``reads_worlds_of``),
+    which gets that adapter's default world when the mission names none; None for any other
+    (its own default world)."""
+    meant_for = mission_adapter or DEFAULT_ADAPTER
+    if name == meant_for:
+        return None if world is None else Path(world)
+    if meant_for in adapter_cls.reads_worlds_of:
+        return Path(world) if world is not None else adapter_cls.reads_worlds_of[meant_for]
+    return None

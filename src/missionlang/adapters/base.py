@@ -31,14 +31,60 @@ from missionlang.adapters.last_resort import (
     LastResort,
     PositionLanding,
 )
+from missionlang.estimation.health import HEALTH_SIGNALS
 from missionlang.faults import Fault, fault_problems
 from missionlang.signals import SignalCatalogue
 
-__all__ = ["Adapter", "AdapterError", "CommandRejected", "INTERPRETER_SIGNALS",
-           "check_adapter_class"]
+__all__ = ["COMMAND_RANGES", "INTERPRETER_SIGNALS", "Adapter", "AdapterError",
+           "CommandRejected", "check_adapter_class", "range_problem"]
 
-# Signals the interpreter itself sets every tick; an adapter never publishes them.
-INTERPRETER_SIGNALS: frozenset[str] = frozenset({"t", "state.time_s"})
+# Signals the runtime itself sets every tick — the interpreter's clock (t, state.time_s) and
+# the runner's health monitor (<sensor>.healthy, S25); an adapter never publishes them.
+INTERPRETER_SIGNALS: frozenset[str] = frozenset({"t", "state.time_s", *HEALTH_SIGNALS})
+
+
+#: The range (inclusive) each number of a standard command must be in; a command outside it is
+#: rejected (a ``command`` fault in the run) rather than clamped silently: a thrust of 1e308 is
+#: a bug in the behavior that sent it. Keys: a command, or ``command.field`` for a mapping's.
+COMMAND_RANGES: Mapping[str, tuple[float, float]] = {
+    "rpyt.roll_rad": (-math.pi / 2, math.pi / 2),
+    "rpyt.pitch_rad": (-math.pi / 2, math.pi / 2),
+    "rpyt.yaw_rate_rad_s": (-10.0, 10.0),
+    "rpyt.thrust_normalised": (0.0, 100.0),
+    "position_setpoint": (-1e4, 1e4),
+    "velocity_setpoint": (-50.0, 50.0),
+    "yaw_setpoint": (-1e3, 1e3),
+    "arm_joint_velocity": (-10.0, 10.0),
+    "arm_cartesian": (-5.0, 5.0),
+    "arm_joints": (-2 * math.pi, 2 * math.pi),
+}
+
+
+def range_problem(key: str, value: Any) -> str | None:
+    """What is out of :data:`COMMAND_RANGES` in the command ``key: value`` (None when nothing
+    is, or when the value is not numbers at all: the adapter's own check names that)."""
+    def check(name: str, number: Any) -> str | None:
+        bounds = COMMAND_RANGES.get(name)
+        if bounds is None or isinstance(number, bool) or not isinstance(number, (int, float)):
+            return None
+        if not bounds[0] <= number <= bounds[1]:
+            return (f"{name} {number:g} is outside its range [{bounds[0]:g}, {bounds[1]:g}]; "
+                    "the command is rejected")
+        return None
+
+    if isinstance(value, Mapping):
+        for field, number in value.items():
+            problem = check(f"{key}.{field}", number)
+            if problem:
+                return problem
+        return None
+    if isinstance(value, (list, tuple)):
+        for number in value:
+            problem = check(key, number)
+            if problem:
+                return problem
+        return None
+    return check(key, value)
 
 
 class AdapterError(Exception):
@@ -73,6 +119,10 @@ class Adapter(ABC):
     summary: ClassVar[str] = ""
     #: The kinds of missionlang.faults.FAULT_KINDS this adapter can inject.
     fault_kinds: ClassVar[frozenset[str]] = frozenset()
+    #: The other adapters whose world files this one reads too, each with that adapter's
+    #: default world (the kinematic double reads the sim's): a mission's ``world:``, meant for
+    #: the adapter it names, goes to this one, and without one, that adapter's default.
+    reads_worlds_of: ClassVar[Mapping[str, Path | None]] = {}
     #: Whether a vehicle flies on this platform (the replay of a log flies nothing): a run that
     #: ends with it in the air under nobody's control hands it to :meth:`last_resort`.
     flies: ClassVar[bool] = True

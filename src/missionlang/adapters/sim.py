@@ -61,6 +61,7 @@ from missionlang.adapters.base import (
     Adapter,
     AdapterError,
     CommandRejected,
+    range_problem,
 )
 from missionlang.control.acceleration import (
     AccelerationController,
@@ -938,6 +939,9 @@ class SimAdapter(Adapter):
         return None
 
     def _apply(self, key: str, value: Any) -> str | None:
+        out_of_range = range_problem(key, value)
+        if out_of_range is not None:
+            return out_of_range
         if key == "position_setpoint":
             vec = _vector(value, 3)
             if vec is None:

@@ -161,17 +161,16 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
 
 
 def _trial(spec: TrialSpec) -> dict[str, Any]:
-    from missionlang.adapters import adapters
+    from missionlang.adapters import adapters, mission_world
     from missionlang.runner import run_mission
 
     mission = _compiled(spec.mission, spec.overrides)
     config = spec.config
-    world = spec.world
-    if world is None and mission.world is not None and mission.adapter == spec.adapter:
-        world = mission.world
-    adapter = adapters().get(spec.adapter)(
-        seed=spec.seed, world=None if world is None else Path(world),
-        rate_hz=mission.rate_hz, events=list(mission.events))
+    adapter_cls = adapters().get(spec.adapter)
+    world = Path(spec.world) if spec.world is not None else mission_world(
+        mission.world, mission.adapter, spec.adapter, adapter_cls)
+    adapter = adapter_cls(seed=spec.seed, world=world, rate_hz=mission.rate_hz,
+                          events=list(mission.events))
     packages: int | None = None
     if is_pick_mission(mission, config):
         model = getattr(adapter, "world_model", None)

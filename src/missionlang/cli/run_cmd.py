@@ -230,7 +230,7 @@ def _run(mission_path: Path, adapter_name: str | None, world: Path | None, seed:
          sets: list[str], events: Path | None, interactive: bool, realtime: bool,
          until: str | None, log: Path | None, summary_json: Path | None, telemetry_rate: str,
          quiet: bool, video: Path | None, plot: Path | None) -> int:
-    from missionlang.adapters import AdapterError, adapters, choose_adapter
+    from missionlang.adapters import AdapterError, adapters, choose_adapter, mission_world
     from missionlang.compiler import compile_file
     from missionlang.diagnostics import Severity, render_text
     from missionlang.loader import path_problem
@@ -311,10 +311,11 @@ def _run(mission_path: Path, adapter_name: str | None, world: Path | None, seed:
         if not capturable(adapter_cls):
             return _fail(f"--video draws the sim adapter's scene, and adapter '{name}' has "
                          "none; run with --adapter sim (--plot works on any adapter)")
-    # The mission's own world file is meant for the adapter the mission names; --world goes
-    # to whichever adapter runs.
-    if world is None and mission.world is not None and name == mission.adapter:
-        world = Path(mission.world)
+    # The mission's own world file is meant for the adapter the mission names (and one that
+    # reads its worlds, as the kinematic double reads the sim's); --world goes to whichever
+    # adapter runs.
+    if world is None:
+        world = mission_world(mission.world, mission.adapter, name, adapter_cls)
     try:
         adapter = adapter_cls(seed=seed, world=world, rate_hz=mission.rate_hz,
                               events=declared)

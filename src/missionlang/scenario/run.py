@@ -6,9 +6,9 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
+from missionlang.estimation.health import HealthMonitor
 from missionlang.interpreter import Fault as PluginFault
 from missionlang.interpreter import Interpreter, TickResult
 from missionlang.scenario.judge import judge
@@ -78,15 +78,16 @@ class _Pending:
 
 def run_scenario(scenario: Scenario) -> ScenarioResult:
     """Run the mission on the virtual clock and judge every expectation."""
-    from missionlang.adapters import DEFAULT_ADAPTER, adapters
+    from missionlang.adapters import DEFAULT_ADAPTER, adapters, mission_world
 
     mission = scenario.mission
     started = time.perf_counter()
     name = scenario.adapter or mission.adapter or DEFAULT_ADAPTER
+    adapter_cls = adapters().get(name)
     world = scenario.world
-    if world is None and mission.world is not None and name == mission.adapter:
-        world = Path(mission.world)  # the mission's own world, as `missionlang run` flies it
-    adapter = adapters().get(name)(seed=scenario.seed, world=world, rate_hz=mission.rate_hz)
+    if world is None:  # the mission's own world, as `missionlang run` flies it
+        world = mission_world(mission.world, mission.adapter, name, adapter_cls)
+    adapter = adapter_cls(seed=scenario.seed, world=world, rate_hz=mission.rate_hz)
     upfront = [s.fault for s in scenario.timeline
                if s.fault is not None and s.at.absolute and (s.until is None or
                                                               s.until.absolute)]
@@ -103,6 +104,7 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     watched = {i: e.signal for i, e in enumerate(scenario.expect)
                if e.kind == "signal" and e.signal is not None}
     interp = Interpreter(mission)
+    health = HealthMonitor()
     caps = adapter.capabilities()
     trace: list[tuple[float, str, str, str]] = []
     fired: list[str] = []
@@ -117,7 +119,7 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     k = 0
     t = 0.0
     try:
-        observed = _observe(adapter, 0.0, base, held, record)
+        observed = _observe(adapter, 0.0, base, held, record, health)
         result = interp.start(0.0, observed, initial=scenario.start_in,
                               variables=scenario.variables)
         _send(adapter, 0.0, result, caps, record)
@@ -140,7 +142,7 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
                 if step.state in interp.active:
                     interp.force_outcome(step.state, step.outcome)
                     forced.remove(step)
-            observed = _observe(adapter, t, base, held, record)
+            observed = _observe(adapter, t, base, held, record, health)
             result = interp.tick(t, observed, events)
             _send(adapter, t, result, caps, record)
             record.take(result, t, watched, interp.signal_table)
@@ -227,7 +229,10 @@ def _send(adapter: Any, t: float, result: TickResult, caps: frozenset[str],
 
 
 def _observe(adapter: Any, t: float, base: Mapping[str, Any],
-             held: dict[str, tuple[Any, TimeRef | None]], record: Record) -> dict[str, Any]:
+             held: dict[str, tuple[Any, TimeRef | None]], record: Record,
+             health: HealthMonitor) -> dict[str, Any]:
+    """The adapter's observation with the scenario's given and set values, then the health
+    monitor (S25), as the runner's estimator stage has it."""
     observed = dict(adapter.observe(t))
     observed.update(base)
     for name, (value, until) in list(held.items()):
@@ -236,6 +241,7 @@ def _observe(adapter: Any, t: float, base: Mapping[str, Any],
             del held[name]
         else:
             observed[name] = value
+    observed.update(health.update(t, observed))
     return observed
 
 

@@ -403,10 +403,10 @@ class Vehicle:
         # The latest SDK command. Until the first one arrives (and in the delay FIFO at the
         # start) it is the pilot's hold command (at rest: level, hover thrust): the vehicle
         # starts hovering.
-        self._sdk_command = self._hold_command()
-        self._fifo: deque[_Command] = deque(
-            [self._sdk_command] * cfg.command_delay_steps)
-        self._applied = self._sdk_command
+        hold = self._hold_command()
+        self._sdk_command: _Command | None = hold
+        self._fifo: deque[_Command] = deque([hold] * cfg.command_delay_steps)
+        self._applied = hold
         # Roll and yaw: carried states of the same second-order model (pitch is pymunk's).
         self._roll_rad = 0.0
         self._roll_rate_rad_s = 0.0
@@ -460,6 +460,12 @@ class Vehicle:
         if self.sdk_mode and not sdk_mode:
             self._pilot_hold_z_m = float(self.body.position.y)
             self._pilot_integral_m_s = 0.0
+        elif sdk_mode and not self.sdk_mode:
+            # Handed back: the autopilot goes on holding (as DJI's does once the onboard
+            # computer has control) until the computer sends a command of its own; the last
+            # one from before the take-over is stale (it replayed a lean into the wall: found
+            # by the fault matrix).
+            self._sdk_command = None
         self.sdk_mode = bool(sdk_mode)
 
     def arm(self) -> None:
@@ -534,9 +540,8 @@ class Vehicle:
         vx, vz = v.x, v.y
         self._velocity_before = (vx, vz)
         external = self.external_force
-        if self.sdk_mode:
-            incoming = self._sdk_command
-        else:
+        incoming = self._sdk_command
+        if not self.sdk_mode or incoming is None:
             incoming = self._hold_command()
         if k.delay_steps:
             fifo = self._fifo
