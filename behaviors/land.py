@@ -9,6 +9,8 @@ thrust and ends with ``done`` when ``autopilot.armed`` turns false (``not_disarm
 ``disarm_timeout``). Already disarmed, it is ``done`` at once. ``manual`` when the pilot's
 switch leaves SDK mode (the pilot lands); ``diverged`` when the vehicle stays more than
 ``max_error`` above the descending reference, e.g. on something it cannot land through.
+``tipped`` instead of ``done`` when the vehicle, down and disarmed, rolls or pitches more than
+``max_tilt``: on its side (at the foot of a wall, on a package) is a crash, never a landing.
 """
 
 from __future__ import annotations
@@ -116,9 +118,13 @@ class Land(Behavior):
                                          "before failing with 'not_disarmed'", default=2.0,
                                          exclusive_minimum=0.0, maximum=60.0),
         "max_error": max_error_param(1.0),
+        "max_tilt": quantity_param("rad", "Roll or pitch beyond which a vehicle down on the "
+                                   "ground is not standing on its gear: 'tipped', not 'done'",
+                                   default=math.radians(20.0), exclusive_minimum=0.0,
+                                   maximum=math.pi / 2),
     })
     success_outcomes = ("done",)
-    failure_outcomes = ("manual", "not_disarmed", "diverged")
+    failure_outcomes = ("manual", "not_disarmed", "diverged", "tipped")
     reads = (*FLIGHT_READS, "autopilot.sdk_mode", "autopilot.armed")
     publishes = flight_publishes("land")
     can_block = False
@@ -140,17 +146,24 @@ class Land(Behavior):
     def start(self, ctx: BehaviorContext, params: Mapping[str, Any], t: float) -> None:
         self._params = {k: float(params[k]) for k in (
             "speed", "ramp", "touchdown_height", "still_speed", "dwell", "disarm_timeout",
-            "max_error")}
+            "max_error", "max_tilt")}
         descent = Descent(position(ctx.signals), float(ctx.signals["pose.yaw"]),
                           self._params["speed"], self._params["ramp"])
         self._flight.begin(t, descent, "accel", ctx.signals)
         self._low_since_s = None
         self._disarm_deadline_s = None
 
+    def _tilted(self, signals: Mapping[str, Any]) -> bool:
+        limit = self._params["max_tilt"]
+        return any(abs(float(signals.get(k, 0.0))) > limit for k in ("pose.roll", "pose.pitch")
+                   if isinstance(signals.get(k), (int, float)))
+
     def step(self, ctx: BehaviorContext, t: float) -> StepResult:
         signals, p = ctx.signals, self._params
         if not signals["autopilot.armed"]:  # down and off, whoever holds the switch
-            return StepResult("done", {"rpyt": dict(_IDLE)})
+            # upright on its gear, or on its side at the foot of a wall: a crash, said so
+            return StepResult("tipped" if self._tilted(signals) else "done",
+                              {"rpyt": dict(_IDLE)})
         if not signals["autopilot.sdk_mode"]:
             return StepResult("manual")
         if self._disarm_deadline_s is not None:

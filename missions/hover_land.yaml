@@ -95,6 +95,8 @@ states:
         to: manual_control
       - outcome: not_disarmed
         to: aborted
+      - outcome: tipped
+        to: aborted
       - outcome: diverged
         to: aborted
   emergency_landing:
@@ -108,6 +110,8 @@ states:
       - outcome: manual
         to: manual_control
       - outcome: not_disarmed
+        to: aborted
+      - outcome: tipped
         to: aborted
       - outcome: diverged
         to: aborted

@@ -155,6 +155,8 @@ states:
         to: manual_control
       - outcome: not_disarmed
         to: aborted
+      - outcome: tipped
+        to: aborted
       - outcome: diverged
         to: aborted
   emergency_landing:
@@ -168,6 +170,8 @@ states:
       - outcome: manual
         to: manual_control
       - outcome: not_disarmed
+        to: aborted
+      - outcome: tipped
         to: aborted
       - outcome: diverged
         to: aborted

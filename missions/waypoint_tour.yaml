@@ -127,6 +127,8 @@ states:
         to: manual_control
       - outcome: not_disarmed
         to: aborted
+      - outcome: tipped
+        to: aborted
       - outcome: diverged
         to: aborted
   emergency_landing:
@@ -140,6 +142,8 @@ states:
       - outcome: manual
         to: manual_control
       - outcome: not_disarmed
+        to: aborted
+      - outcome: tipped
         to: aborted
       - outcome: diverged
         to: aborted

@@ -59,7 +59,7 @@ def test_registered_under_their_names() -> None:
 
 def test_declarations() -> None:
     assert Takeoff.failure_outcomes == ("manual", "not_armed", "diverged")
-    assert Land.failure_outcomes == ("manual", "not_disarmed", "diverged")
+    assert Land.failure_outcomes == ("manual", "not_disarmed", "diverged", "tipped")
     assert set(outcomes_of(Goto)) == set(outcomes_of(Waypoints)) == {"reached", "diverged",
                                                                       "error"}
     assert Hover.can_block and not any(c.can_block for c in FLIGHT if c is not Hover)
@@ -413,3 +413,22 @@ def test_flights_publish_their_tracking_errors() -> None:
     assert max(abs(s["flight.error.z"]) for s in hovering) < 0.1  # it holds the hover
     climbing = [s for state, s in samples if state == "taking_off"]
     assert max(s.get("flight.error.speed", 0.0) for s in climbing) > 0.0
+
+
+def test_land_on_its_side_is_tipped_not_done() -> None:
+    """Down and disarmed but rolled or pitched past max_tilt: a crash, reported as one."""
+    from types import SimpleNamespace
+
+    from missionlang_behaviors.land import Land
+
+    signals = {"pose.x": 0.0, "pose.y": 0.0, "pose.z": 0.3, "pose.roll": 0.0,
+               "pose.pitch": 0.0, "pose.yaw": 0.0, "velocity.x": 0.0, "velocity.y": 0.0,
+               "velocity.z": 0.0, "autopilot.armed": True, "autopilot.sdk_mode": True}
+    params = {"speed": 0.3, "ramp": 1.0, "touchdown_height": 0.4, "still_speed": 0.05,
+              "dwell": 0.5, "disarm_timeout": 2.0, "max_error": 1.0, "max_tilt": 0.35}
+    for pitch, expected in ((0.1, "done"), (1.2, "tipped")):
+        land = Land()
+        ctx = SimpleNamespace(signals={**signals}, t=0.0, state="landing")
+        land.start(ctx, params, 0.0)  # type: ignore[arg-type]
+        ctx.signals.update({"autopilot.armed": False, "pose.pitch": pitch})
+        assert land.step(ctx, 0.02).status == expected  # type: ignore[arg-type]

@@ -28,6 +28,8 @@ states:
         to: failed
       - outcome: not_disarmed
         to: failed
+      - outcome: tipped
+        to: failed
       - outcome: diverged
         to: failed
   on_ground:
