@@ -87,7 +87,11 @@ interrupts:
       again until the retries run out.
   - when: not arm.powered and not var.at_wall for 300 ms
     to: going_home
-    except: [landed, launch, post_place, retreating, going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor]
+    # launch.taking_off is not excepted: a sensor arm that sagged during the climb stays
+    # sagged once the power is back (nothing stretches it again) and the press that followed
+    # pitched the vehicle over (found by the fault matrix); on the ground the stretch itself
+    # ends 'unpowered' and launch lands
+    except: [landed, launch.arm_pre_takeoff_folding, post_place, retreating, going_home, touchdown, emergency_exit, manual_control, done, aborted, landed_without_sensor]
     do:
       - log: arm power lost before the wall, flying home with the sensor
     description: Before the wall, a lost arm power flies home with the sensor and lands.
