@@ -210,9 +210,9 @@ def test_coverage_reports_recovery_edges_first(tmp_path: Path) -> None:
     assert "recovery edges 1/16" in report[0]
     lines = [line for line in report[1:] if line.strip()]
     kinds = ["recovery" in line.split("(")[0] for line in lines]
-    assert kinds == sorted(kinds, reverse=True) and kinds.count(True) == 14
-    assert all(line.split()[:2] == ["NEVER", "recovery"] for line in lines[:13])
-    assert "pre_pick -> reset_visual_servoing  outcome 'lost'" in lines[13]
+    assert kinds == sorted(kinds, reverse=True) and kinds.count(True) == 16
+    assert all(line.split()[:2] == ["NEVER", "recovery"] for line in lines[:15])
+    assert "pre_pick -> reset_visual_servoing  outcome 'lost'" in lines[15]
     as_json = CliRunner().invoke(app, ["test", str(repo_scenarios), "--coverage", "-f", "json"])
     data = json.loads(as_json.output)
     (cover,) = [c for c in data["coverage"] if c["mission"] == "preflight"]
