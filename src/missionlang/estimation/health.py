@@ -80,6 +80,7 @@ class HealthMonitor:
         self._reasons = dict.fromkeys(GROUPS, "")
         self._same_since: float | None = None
         self._last_position: tuple[Any, ...] | None = None
+        self._records: dict[str, tuple[Any, str | None]] = {}
         self.changes: list[HealthChange] = []
 
     def healthy(self, sensor: str) -> bool:
@@ -118,7 +119,14 @@ class HealthMonitor:
                 continue
             value = signals[name]
             if group in ("camera", "depth"):
-                bad = _bad_records(value)
+                # a frame's records are checked once: adapters hand the same object on
+                # until the sensor's next frame (the camera's 10 Hz, the depth's 5 Hz)
+                cached = self._records.get(name)
+                if cached is not None and cached[0] is value:
+                    bad = cached[1]
+                else:
+                    bad = _bad_records(value)
+                    self._records[name] = (value, bad)
                 if bad is not None:
                     return f"{name}: {bad}"
                 continue
