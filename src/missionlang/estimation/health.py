@@ -41,6 +41,10 @@ GROUPS: Mapping[str, Mapping[str, tuple[float, float] | None]] = {
 }
 #: The signals the monitor publishes: ``<group>.healthy`` for each group.
 HEALTH_SIGNALS = tuple(f"{group}.healthy" for group in GROUPS)
+#: The numeric signals for the fast pass, with finite bounds (an unbounded one: +-1e300).
+_NUMERIC = tuple((name, group, *(bounds or (-1e300, 1e300)))
+                 for group, specs in GROUPS.items() if group not in ("camera", "depth")
+                 for name, bounds in specs.items())
 FROZEN_S = 1.0
 FROZEN_SPEED_M_S = 0.1
 STALE_FRAME_S = 1.0
@@ -75,7 +79,7 @@ class HealthMonitor:
     """Marks sensors unhealthy and holds their last good values (see the module's doc)."""
 
     def __init__(self) -> None:
-        self._good: dict[str, Any] = {}
+        self._good: dict[str, Mapping[str, Any]] = {}  # per sensor: its last healthy table
         self._healthy = dict.fromkeys(GROUPS, True)
         self._reasons = dict.fromkeys(GROUPS, "")
         self._same_since: float | None = None
@@ -94,16 +98,26 @@ class HealthMonitor:
         ``<group>.healthy`` flags; ``changes`` lists the flips of this tick."""
         self.changes = []
         out: dict[str, Any] = {}
+        suspect = self._suspect(signals)
         for group, specs in GROUPS.items():
-            reason = self._check(t, group, specs, signals)
-            if reason is None:
-                for name in specs:
-                    if name in signals:
-                        self._good[name] = signals[name]
+            if group in suspect:
+                reason = self._check(t, group, specs, signals)
+            elif group == "position":
+                reason = self._frozen(t, signals)
+            elif group in ("camera", "depth"):
+                reason = self._check(t, group, specs, signals)  # records, cached per frame
             else:
-                for name in specs:
-                    if name in signals and name in self._good:
-                        out[name] = self._good[name]
+                reason = None
+            if reason is None:
+                # the tick's table itself: its values of a healthy sensor are never changed
+                # afterwards (only an unhealthy one's are replaced), so a reference keeps them
+                self._good[group] = signals
+            else:
+                good = self._good.get(group)
+                if good is not None:
+                    for name in specs:
+                        if name in signals and name in good:
+                            out[name] = good[name]
             healthy = reason is None
             if healthy != self._healthy[group]:
                 self._healthy[group] = healthy
@@ -111,6 +125,20 @@ class HealthMonitor:
                 self.changes.append(HealthChange(t, group, healthy, reason or "recovered"))
             out[f"{group}.healthy"] = healthy
         return out
+
+    def _suspect(self, signals: Mapping[str, Any]) -> set[str]:
+        """The groups with a number that is not a float or int within its range (one cheap
+        pass: a NaN fails every comparison): only they get the full check."""
+        suspect: set[str] = set()
+        get = signals.get
+        for name, group, lo, hi in _NUMERIC:
+            value = get(name)
+            if value is None:
+                continue
+            kind = type(value)
+            if (kind is not float and kind is not int) or not lo <= value <= hi:
+                suspect.add(group)
+        return suspect
 
     def _check(self, t: float, group: str, specs: Mapping[str, tuple[float, float] | None],
                signals: Mapping[str, Any]) -> str | None:
