@@ -102,8 +102,9 @@ def test_mutated_files_never_reach_an_internal_error(tmp_path_factory: Any,
     for command in (["validate", str(target)], ["lint", str(target)]):
         result = runner.invoke(app, command, catch_exceptions=True)
         assert result.exit_code in (0, 1), (command, result.output, result.exception)
-        assert "internal error" not in result.output and result.exception is None \
-            or isinstance(result.exception, SystemExit), (command, result.output)
+        assert "internal error" not in result.output, (command, result.output)
+        assert result.exception is None or isinstance(result.exception, SystemExit), \
+            (command, result.output, result.exception)
     if original.parent.name in ("missions", "lib"):  # a mission: fly it briefly too
         run = runner.invoke(app, ["run", str(target), "--adapter", "kinematic", "--until",
                                   "2 s", "-q"], catch_exceptions=True)
