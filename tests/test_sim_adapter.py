@@ -194,6 +194,31 @@ def test_contact_force_is_small_in_free_hover() -> None:
             + o["estimator.contact_force.z"] ** 2))
 
 
+def test_the_external_acceleration_is_the_contact_force_per_kilogram_and_planar() -> None:
+    """estimator.external_acceleration.* is eq. 15's estimate itself (the flight behaviors'
+    disturbance observer reads it); the world is planar, so a roll, which tilts the thrust out
+    of the plane the world holds the vehicle in, shows no y force."""
+    a = SimAdapter(seed=5, world=CALM)
+    obs = _fly(a, 3.0)
+    assert a._sent is not None
+    thrust = a._sent.thrust_normalised  # the position loop's hover thrust
+    roll = {"rpyt": {"roll_rad": 0.2, "pitch_rad": 0.0, "yaw_rate_rad_s": 0.0,
+                     "thrust_normalised": thrust}}
+    rolled = []
+    for k in range(round(3.0 * RATE_HZ) + 1, round(4.0 * RATE_HZ) + 1):
+        t = k / RATE_HZ
+        rolled.append(dict(a.observe(t)))
+        a.command(t, roll)
+    mass = a.vehicle.config.mass_kg
+    for o in obs[-10:] + rolled[-10:]:
+        for axis in "xz":
+            assert o[f"estimator.external_acceleration.{axis}"] * mass == pytest.approx(
+                o[f"estimator.contact_force.{axis}"])
+        assert o["estimator.external_acceleration.y"] == 0.0
+        assert o["estimator.contact_force.y"] == 0.0
+    assert max(abs(o["pose.roll"]) for o in rolled) > 0.1
+
+
 # ---------------------------------------------------------------------- missions
 def _transitions(adapter: Any) -> tuple[str, list[tuple[float, str, str]]]:
     mission = compile_file(REPO / "missions" / "preflight.yaml").mission

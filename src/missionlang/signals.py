@@ -218,6 +218,14 @@ def _standard() -> SignalCatalogue:
         ("estimator.contact_force.y", f, "N", "estimator", "estimated contact force y"),
         ("estimator.contact_force.z", f, "N", "estimator", "estimated contact force z"),
         ("estimator.contact_force", f, "N", "estimator", "magnitude of the contact force"),
+        # The same estimate as an acceleration (what eq. 15 measures, no mass needed): the
+        # flight behaviors' disturbance observer reads it.
+        ("estimator.external_acceleration.x", f, "m/s^2", "estimator",
+         "estimated external acceleration x (contact, push, wind and drag; paper eq. 15)"),
+        ("estimator.external_acceleration.y", f, "m/s^2", "estimator",
+         "estimated external acceleration y"),
+        ("estimator.external_acceleration.z", f, "m/s^2", "estimator",
+         "estimated external acceleration z"),
         ("tracking.error", f, "m", "core", "distance between the setpoint and the pose"),
         # The health monitor's (S25): false while the sensor's values are NaN, out of range
         # or frozen; its signals then hold their last good values.

@@ -888,7 +888,11 @@ class SimAdapter(Adapter):
             values.update({"pose.roll": math.nan, "pose.pitch": math.nan,
                            "pose.yaw": math.nan})
         mass = self.vehicle.config.mass_kg
-        fx, fy, fz = (float(c) * mass for c in estimate)
+        # The world is planar: what holds the vehicle in y is the plane itself, which eq. 15
+        # would read as a contact force (any roll tilts the thrust out of the plane). There
+        # is no y to push or be pushed along, so none is reported.
+        fx, fz = float(estimate[0]) * mass, float(estimate[2]) * mass
+        fy = 0.0
         x, _, z = self.vehicle.position_m
         tracking = (math.hypot(self._target[0] - x, self._target[2] - z)
                     if self._mode == "position" else 0.0)
@@ -909,6 +913,9 @@ class SimAdapter(Adapter):
             "estimator.contact_force.y": fy,
             "estimator.contact_force.z": fz,
             "estimator.contact_force": math.sqrt(fx * fx + fy * fy + fz * fz),
+            "estimator.external_acceleration.x": fx / mass,
+            "estimator.external_acceleration.y": fy / mass,
+            "estimator.external_acceleration.z": fz / mass,
             "tracking.error": tracking,
         })
         return values

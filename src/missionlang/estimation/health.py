@@ -35,7 +35,10 @@ GROUPS: Mapping[str, Mapping[str, tuple[float, float] | None]] = {
     "arm": {"arm.joint1": (-2 * math.pi, 2 * math.pi), "arm.joint2": (-2 * math.pi, 2 * math.pi)},
     "estimator": {"estimator.thrust_gain": (0.0, 100.0), "estimator.contact_force.x": None,
                   "estimator.contact_force.y": None, "estimator.contact_force.z": None,
-                  "estimator.contact_force": (0.0, math.inf)},
+                  "estimator.contact_force": (0.0, math.inf),
+                  "estimator.external_acceleration.x": None,
+                  "estimator.external_acceleration.y": None,
+                  "estimator.external_acceleration.z": None},
     "camera": {"camera.detections": None},
     "depth": {"depth.points": None},
 }

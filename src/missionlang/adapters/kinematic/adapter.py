@@ -348,6 +348,9 @@ class KinematicAdapter(Adapter):
             "estimator.contact_force.y": fy,
             "estimator.contact_force.z": fz,
             "estimator.contact_force": math.sqrt(fx * fx + fy * fy + fz * fz),
+            "estimator.external_acceleration.x": fx / veh.body_mass,
+            "estimator.external_acceleration.y": fy / veh.body_mass,
+            "estimator.external_acceleration.z": fz / veh.body_mass,
             "tracking.error": tracking,
         }
         for name, entries in self._overrides.items():
