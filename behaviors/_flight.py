@@ -17,6 +17,18 @@ position on a real (or simulated) vehicle:
   holds) otherwise leaves a standing offset of a / Kp. It enters as a disturbance estimate:
   subtracted from the acceleration controller's feed-forward, and the MPC's external
   acceleration a_ext;
+* in free flight (``ReferenceFlight(observe=True)``: takeoff, hover, goto, waypoints, land,
+  the arm's hold, the package search) a disturbance observer on top: the estimator's external
+  acceleration (paper section IV-C, eq. 15; ``estimator.external_acceleration.*``) less the
+  modelled air drag, added to the integral's estimate. The integral alone needs seconds to
+  build up and lets a sudden push of 5 N carry a 3.2 kg vehicle 0.8 m off its reference
+  (past ``max_error``); the observer acts within its filter's time. The total is limited to
+  :data:`MAX_DISTURBANCE_M_S2` (docs/control.md states the limit and how it was measured); a
+  push beyond it for :data:`OVERWHELMED_S` makes the flight report ``diverged`` at once
+  instead of drifting until it strays. Behaviors that touch something on purpose (the visual
+  servo and press at a wall or a package, the pick, the retreat from a stuck payload) fly
+  without it: there the external force is the contact the mission wants, and compensating it
+  would push harder and harder;
 * the MPC gets the Euler-angle rates it models from the change of roll and pitch between
   ticks (the signal table has no gyro), and sends its command two model steps (40 ms) ahead
   to cover the autopilot's command delay and attitude lag (aa §6.9 looks ahead for the same
@@ -69,7 +81,9 @@ __all__ = [
     "FLIGHT_GAINS",
     "FLIGHT_READS",
     "INTEGRAL_GAIN_PER_S3",
+    "MAX_DISTURBANCE_M_S2",
     "MAX_LEAD_M_S2",
+    "OBSERVED_READS",
     "Leg",
     "ReferenceFlight",
     "controller_param",
@@ -124,6 +138,10 @@ FLIGHT_READS: tuple[str, ...] = (
     "pose.x", "pose.y", "pose.z", "pose.roll", "pose.pitch", "pose.yaw",
     "velocity.x", "velocity.y", "velocity.z", "estimator.thrust_gain", *_ESTIMATES,
 )
+#: What a free flight (``ReferenceFlight(observe=True)``) reads besides: the disturbance
+#: observer's input.
+OBSERVED_READS: tuple[str, ...] = ("estimator.external_acceleration.x",
+                                   "estimator.external_acceleration.y")
 
 #: Gains of the acceleration controller as the flight behaviors fly it (mine, tuned in the
 #: sim). The paper's deployed gains (Kp 2 / 1, Kd 5 / 7, control/config.py) limit-cycle on an
@@ -147,8 +165,27 @@ FLIGHT_GAINS = AccelerationControllerConfig(
 #: is what removes a standing offset), in (m/s^2) per (m s). With the gains above, 0.25, 0.5
 #: and 1.0 gave x MAE 0.78, 0.80 and 0.84 cm in pick_place (8 seeds).
 INTEGRAL_GAIN_PER_S3 = 0.5
-#: Anti-windup: the disturbance estimate is clamped to this norm (m/s^2, mine: a tenth of g).
-MAX_DISTURBANCE_M_S2 = 1.0
+#: Anti-windup: the integral's disturbance estimate is clamped to this norm (m/s^2, mine: a
+#: tenth of g).
+MAX_INTEGRAL_M_S2 = 1.0
+#: The largest horizontal disturbance a free flight compensates, the integral's and the
+#: observer's together (m/s^2): a quarter of g, 7.8 N on the default 3.2 kg vehicle, a tilt
+#: of 14 degrees. The sensor press pushes 3-5 N (the wall world's threshold). The limit is
+#: measured by benchmarks/bench_disturbance.py (docs/control.md has its table).
+MAX_DISTURBANCE_M_S2 = 0.25 * 9.81
+#: The observer leaves this much of what it sees to the integral (m/s^2, mine): the wind,
+#: the arm's swing and the estimator's lag in a move stay under it (0.05-0.12 m/s^2 in a
+#: 1.1 m goto), and compensating them cost the goto's tracking a centimetre; a push of 1 N
+#: or more (0.3 m/s^2 on 3.2 kg) passes it.
+DEADBAND_M_S2 = 0.15
+#: How long the observed disturbance may stay beyond the limit before the flight reports
+#: ``diverged`` (s, mine: the observer's filter settles in about this).
+OVERWHELMED_S = 0.5
+#: The contact-force estimator's exponential filter, per sample (estimation/config.py
+#: ContactForceConfig.mixing_gain, aa §6.8: 0.1), which the observer's drag term follows.
+_ESTIMATOR_MIXING = 0.1
+#: The estimator's external acceleration the observer reads (x, y).
+_OBSERVED = OBSERVED_READS
 #: The autopilot's attitude response the feed-forward inverts (aa §6.9: the MPC's model, the
 #: sim's autopilot) and its command delay (20 ms, the sim's; docs/vehicle.md). The reference
 #: is sampled this delay plus half a control tick ahead (a command holds for a tick: on
@@ -348,13 +385,19 @@ class ReferenceFlight:
     (building it compiles its CasADi functions); the acceleration controller is stateless.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, *, observe: bool = False) -> None:
+        self.observe = observe
         self._accel = AccelerationController(FLIGHT_GAINS)
         self._mpc: MPCController | None = None
         self._kind = "accel"
         self._trajectory: ReferenceTrajectory | None = None
         self._start_s = 0.0
         self._disturbance = [0.0, 0.0, 0.0]
+        self._compensated = (0.0, 0.0, 0.0)  # the integral's and the observer's, limited
+        self._observed_m_s2 = 0.0  # the size of the observed disturbance, last tick
+        self._drag_velocity = [0.0, 0.0]  # the velocity through the estimator's filter
+        self._beyond_since: float | None = None  # since when the observed push is too large
+        self.overwhelmed = False  # beyond the limit for OVERWHELMED_S
         self._last: tuple[float, float, float, float] | None = None  # t, roll, pitch, yaw
         self._last_t: float | None = None
         self.error_m = 0.0  # distance from the reference at the last command
@@ -372,6 +415,12 @@ class ReferenceFlight:
         self._start_s = t
         self._disturbance = [_estimate(signals, "flight.disturbance.x"),
                              _estimate(signals, "flight.disturbance.y"), 0.0]
+        self._compensated = (0.0, 0.0, 0.0)
+        self._observed_m_s2 = 0.0
+        self._drag_velocity = [float(signals.get("velocity.x", 0.0) or 0.0),
+                               float(signals.get("velocity.y", 0.0) or 0.0)]
+        self._beyond_since = None
+        self.overwhelmed = False
         self._last = None
         self._last_t = None
         self.error_m = 0.0
@@ -407,9 +456,10 @@ class ReferenceFlight:
 
     def judge(self, t: float, signals: Mapping[str, Any], leg: Leg) -> str | None:
         """``reached`` when the reference has ended and the vehicle is within tolerance of its
-        goal and slow; ``diverged`` when it strays beyond ``max_error`` from the reference or
-        has not settled ``settle_timeout`` after its end; None while flying."""
-        if self.error_m > leg.max_error_m:
+        goal and slow; ``diverged`` when it strays beyond ``max_error`` from the reference, is
+        pushed beyond the disturbance limit (:attr:`overwhelmed`) or has not settled
+        ``settle_timeout`` after its end; None while flying."""
+        if self.error_m > leg.max_error_m or self.overwhelmed:
             return "diverged"
         late_s = t - self._start_s - self.trajectory.duration_s
         if late_s < 0.0:
@@ -437,7 +487,7 @@ class ReferenceFlight:
                         math.remainder(float(p[3]) - state.yaw_rad, 2.0 * math.pi),
                         math.sqrt(dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2]))
         self._integrate(error, dt)
-        d = self._disturbance
+        d = self._compensate(t, signals, state.velocity_m_s)
         if self._kind == "mpc":
             assert self._mpc is not None
             self._mpc.external_acc_m_s2 = (d[0], d[1], d[2])
@@ -475,9 +525,43 @@ class ReferenceFlight:
         d[0] -= INTEGRAL_GAIN_PER_S3 * error[0] * dt
         d[1] -= INTEGRAL_GAIN_PER_S3 * error[1] * dt
         norm = math.hypot(d[0], d[1])
+        if norm > MAX_INTEGRAL_M_S2:
+            d[0] *= MAX_INTEGRAL_M_S2 / norm
+            d[1] *= MAX_INTEGRAL_M_S2 / norm
+
+    def _compensate(self, t: float, signals: Mapping[str, Any],
+                    velocity: tuple[float, float, float]) -> tuple[float, float, float]:
+        """The disturbance this tick's command makes up for: the integral's, plus (observing)
+        the estimator's external acceleration less the drag the feed-forward already models,
+        limited to :data:`MAX_DISTURBANCE_M_S2`; sets :attr:`overwhelmed`."""
+        d = self._disturbance
+        if not self.observe:
+            self._compensated = (d[0], d[1], d[2])
+            return self._compensated
+        # the drag on the vehicle's own motion, through the estimator's filter (so that its
+        # lag matches the estimate's: unfiltered, every acceleration of a move looked like a
+        # push for a fifth of a second)
+        f = self._drag_velocity
+        f[0] += _ESTIMATOR_MIXING * (velocity[0] - f[0])
+        f[1] += _ESTIMATOR_MIXING * (velocity[1] - f[1])
+        ox = _estimate(signals, _OBSERVED[0]) + DRAG_PER_S * f[0]
+        oy = _estimate(signals, _OBSERVED[1]) + DRAG_PER_S * f[1]
+        observed = self._observed_m_s2 = math.hypot(ox, oy)
+        if observed > MAX_DISTURBANCE_M_S2:
+            if self._beyond_since is None:
+                self._beyond_since = t
+            self.overwhelmed = t - self._beyond_since >= OVERWHELMED_S
+        else:
+            self._beyond_since, self.overwhelmed = None, False
+        # the part beyond the deadband, in the observed direction
+        keep = max(0.0, observed - DEADBAND_M_S2) / observed if observed > 0.0 else 0.0
+        cx, cy = d[0] + keep * ox, d[1] + keep * oy
+        norm = math.hypot(cx, cy)
         if norm > MAX_DISTURBANCE_M_S2:
-            d[0] *= MAX_DISTURBANCE_M_S2 / norm
-            d[1] *= MAX_DISTURBANCE_M_S2 / norm
+            cx *= MAX_DISTURBANCE_M_S2 / norm
+            cy *= MAX_DISTURBANCE_M_S2 / norm
+        self._compensated = (cx, cy, d[2])
+        return self._compensated
 
     def _rates(self, t: float, signals: Mapping[str, Any]) -> tuple[float, float, float]:
         """Body rates from the change of roll, pitch and yaw since the last tick (the MPC's

@@ -49,6 +49,7 @@ from missionlang.behavior import (
 )
 from missionlang_behaviors._flight import (
     FLIGHT_READS,
+    OBSERVED_READS,
     ReferenceFlight,
     flight_publishes,
     position,
@@ -110,7 +111,8 @@ class Arm(Behavior):
     })
     success_outcomes = ("done",)
     failure_outcomes = ("unpowered", "unreachable", "timed_out")
-    reads = ("arm.powered", "arm.joint1", "arm.joint2", "autopilot.armed", *FLIGHT_READS)
+    reads = ("arm.powered", "arm.joint1", "arm.joint2", "autopilot.armed", *FLIGHT_READS,
+             *OBSERVED_READS)
     publishes = flight_publishes("arm")
     can_block = False
     needs = {"arm_power": "unpowered"}
@@ -136,7 +138,7 @@ class Arm(Behavior):
         if ctx.signals.get("autopilot.armed") is True:
             here = position(ctx.signals)
             yaw = float(ctx.signals["pose.yaw"])
-            self._flight = ReferenceFlight()
+            self._flight = ReferenceFlight(observe=True)
             self._flight.begin(t, reference_to(here, yaw, here, yaw, _HOLD_SPEED_M_S,
                                                _HOLD_DURATION_S), "accel", ctx.signals)
         self._action = str(params["action"])

@@ -27,6 +27,7 @@ from missionlang.behavior import (
 )
 from missionlang_behaviors._flight import (
     FLIGHT_READS,
+    OBSERVED_READS,
     Leg,
     ReferenceFlight,
     flight_publishes,
@@ -62,7 +63,7 @@ class Goto(Behavior):
     })
     success_outcomes = ("reached",)
     failure_outcomes = ("diverged",)
-    reads = FLIGHT_READS
+    reads = (*FLIGHT_READS, *OBSERVED_READS)
     publishes = flight_publishes("goto")
     can_block = False
     needs = {"sdk_mode": None}
@@ -73,7 +74,7 @@ class Goto(Behavior):
         prepare_flight(params)
 
     def __init__(self) -> None:
-        self._flight = ReferenceFlight()
+        self._flight = ReferenceFlight(observe=True)
         self._leg: Leg | None = None
 
     def start(self, ctx: BehaviorContext, params: Mapping[str, Any], t: float) -> None:

@@ -25,6 +25,7 @@ from missionlang.behavior import (
 )
 from missionlang_behaviors._flight import (
     FLIGHT_READS,
+    OBSERVED_READS,
     ReferenceFlight,
     controller_param,
     flight_publishes,
@@ -63,7 +64,7 @@ class Hover(Behavior):
     })
     success_outcomes = ("done",)
     failure_outcomes = ("diverged",)
-    reads = FLIGHT_READS
+    reads = (*FLIGHT_READS, *OBSERVED_READS)
     publishes = flight_publishes("hover")
     can_block = True
     needs = {"sdk_mode": None}
@@ -78,7 +79,7 @@ class Hover(Behavior):
         return "duration" not in params  # with a duration it ends by itself
 
     def __init__(self) -> None:
-        self._flight = ReferenceFlight()
+        self._flight = ReferenceFlight(observe=True)
         self._until_s: float | None = None
         self._max_error_m = 0.5
 
@@ -95,7 +96,7 @@ class Hover(Behavior):
     def step(self, ctx: BehaviorContext, t: float) -> StepResult:
         commands = self._flight.command(t, ctx.signals)
         status: Status | str = Status.RUNNING
-        if self._flight.error_m > self._max_error_m:
+        if self._flight.error_m > self._max_error_m or self._flight.overwhelmed:
             status = "diverged"
         elif self._until_s is not None and t >= self._until_s:
             status = "done"

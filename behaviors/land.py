@@ -29,6 +29,7 @@ from missionlang.behavior import (
 )
 from missionlang_behaviors._flight import (
     FLIGHT_READS,
+    OBSERVED_READS,
     ReferenceFlight,
     flight_publishes,
     max_error_param,
@@ -125,7 +126,9 @@ class Land(Behavior):
     })
     success_outcomes = ("done",)
     failure_outcomes = ("manual", "not_disarmed", "diverged", "tipped")
-    reads = (*FLIGHT_READS, "autopilot.sdk_mode", "autopilot.armed")
+    lands = True
+    hands_off_outcomes = ("done", "manual", "not_disarmed", "tipped")
+    reads = (*FLIGHT_READS, *OBSERVED_READS, "autopilot.sdk_mode", "autopilot.armed")
     publishes = flight_publishes("land")
     can_block = False
     needs = {"sdk_mode": "manual"}
@@ -138,7 +141,7 @@ class Land(Behavior):
         prepare_flight(params)
 
     def __init__(self) -> None:
-        self._flight = ReferenceFlight()
+        self._flight = ReferenceFlight(observe=True)
         self._params: dict[str, float] = {}
         self._low_since_s: float | None = None
         self._disarm_deadline_s: float | None = None
@@ -180,6 +183,6 @@ class Land(Behavior):
         if self._low_since_s is not None and t - self._low_since_s >= p["dwell"]:
             self._disarm_deadline_s = t + p["disarm_timeout"]
             return StepResult(Status.RUNNING, {"rpyt": dict(_IDLE), "motors": "disarm"})
-        status: Status | str = "diverged" if self._flight.error_m > p["max_error"] \
-            else Status.RUNNING
+        status: Status | str = "diverged" if (self._flight.error_m > p["max_error"]
+                                              or self._flight.overwhelmed) else Status.RUNNING
         return StepResult(status, commands, self._flight.estimates())

@@ -39,6 +39,7 @@ from missionlang.behavior import (
 from missionlang.signals import SignalSpec, SignalType
 from missionlang_behaviors._flight import (
     FLIGHT_READS,
+    OBSERVED_READS,
     ReferenceFlight,
     controller_param,
     flight_publishes,
@@ -99,7 +100,7 @@ class SelectPackage(Behavior):
     }, required=["groups"])
     success_outcomes = ("selected",)
     failure_outcomes = ("none_visible",)
-    reads = (*FLIGHT_READS, "camera.detections")
+    reads = (*FLIGHT_READS, *OBSERVED_READS, "camera.detections")
     publishes = (
         SignalSpec("target.id", SignalType.INT, "", "the selected package's marker id",
                    source=_SOURCE),
@@ -122,7 +123,7 @@ class SelectPackage(Behavior):
         prepare_flight(params)
 
     def __init__(self) -> None:
-        self._flight = ReferenceFlight()
+        self._flight = ReferenceFlight(observe=True)
         self._destination: dict[int, int] = {}
         self._params: Mapping[str, Any] = {}
         self._look_s = 0.0
@@ -137,7 +138,7 @@ class SelectPackage(Behavior):
         self._seen = {}
         here = position(ctx.signals)
         yaw = float(ctx.signals["pose.yaw"])
-        self._flight = ReferenceFlight()
+        self._flight = ReferenceFlight(observe=True)
         self._flight.begin(t, reference_to(here, yaw, here, yaw, 0.3, 0.1),
                            str(params["controller"]), ctx.signals)
 

@@ -24,6 +24,7 @@ from missionlang.behavior import (
 )
 from missionlang_behaviors._flight import (
     FLIGHT_READS,
+    OBSERVED_READS,
     Leg,
     ReferenceFlight,
     flight_publishes,
@@ -64,7 +65,8 @@ class Takeoff(Behavior):
     })
     success_outcomes = ("done",)
     failure_outcomes = ("manual", "not_armed", "diverged")
-    reads = (*FLIGHT_READS, "autopilot.sdk_mode", "autopilot.armed")
+    hands_off_outcomes = ("manual", "not_armed")
+    reads = (*FLIGHT_READS, *OBSERVED_READS, "autopilot.sdk_mode", "autopilot.armed")
     publishes = flight_publishes("takeoff")
     can_block = False
     needs = {"sdk_mode": "manual"}
@@ -75,7 +77,7 @@ class Takeoff(Behavior):
         prepare_flight(params)
 
     def __init__(self) -> None:
-        self._flight = ReferenceFlight()
+        self._flight = ReferenceFlight(observe=True)
         self._leg: Leg | None = None
         self._height_m = 1.2
         self._arm_deadline_s = 0.0

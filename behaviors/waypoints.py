@@ -29,6 +29,7 @@ from missionlang.behavior import (
 from missionlang.units import UnitError, convert, parse_unit
 from missionlang_behaviors._flight import (
     FLIGHT_READS,
+    OBSERVED_READS,
     Leg,
     ReferenceFlight,
     flight_publishes,
@@ -92,7 +93,7 @@ class Waypoints(Behavior):
     }, required=("points",))
     success_outcomes = ("reached",)
     failure_outcomes = ("diverged",)
-    reads = FLIGHT_READS
+    reads = (*FLIGHT_READS, *OBSERVED_READS)
     publishes = flight_publishes("waypoints")
     can_block = False
     needs = {"sdk_mode": None}
@@ -103,7 +104,7 @@ class Waypoints(Behavior):
         prepare_flight(params)
 
     def __init__(self) -> None:
-        self._flight = ReferenceFlight()
+        self._flight = ReferenceFlight(observe=True)
         self._leg: Leg | None = None
         self._points: list[tuple[tuple[float, float, float], float]] = []
         self._index = 0

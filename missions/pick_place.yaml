@@ -13,8 +13,9 @@ description: >
   (reset_visual_servoing) and tries again, each at most 'pick_retries' times; a placing that
   fails tries again 'place_retries' times; a package dropped on the way is picked again; a step
   whose retries are used up flies home and lands (giving_up). Safety: the pilot's switch takes
-  over at any time (manual_control) and hands back to hovering, a low battery lands the vehicle,
-  losing the arm's power goes to hovering until it comes back, the operator's 'land' flies home
+  over at any time (manual_control) and hands back to hovering, a low battery flies back over
+  the take-off point (putting a held package down on clear ground beside it) and lands there
+  (low_battery_home), a critical one lands where the vehicle is, losing the arm's power goes to hovering until it comes back, the operator's 'land' flies home
   and lands from any state in the air, and an abort or a failure nothing handles lands where the
   vehicle is (emergency_touchdown). Only a run that placed every package and was not cut short
   (no give-up, 'land', abort or low battery) ends in done (success).
@@ -49,14 +50,17 @@ params:
   place_timeout: {default: 20 s, unit: s, min: 1 s, description: How long a placing may take before it starts again.}
   pick_retries: {default: 3, min: 1, description: How many times a pick step starts again after a failure.}
   place_retries: {default: 2, min: 1, description: How many times a placing starts again after a failure.}
-  min_battery: {default: 30 %, unit: '%', min: 0 %, max: 100 %, description: Below this charge the vehicle lands.}
+  min_battery: {default: 30 %, unit: '%', min: 0 %, max: 100 %, description: Below this charge the vehicle flies back over the take-off point (putting a held package down on clear ground first) and lands.}
+  critical_battery: {default: 15 %, unit: '%', min: 0 %, max: 100 %, description: Below this charge there is none to spare for the way back - the vehicle lands where it is.}
+  set_down_x: {default: -0.6 m, unit: m, description: Where a low battery puts a held package down (x) - clear ground beside the take-off point and away from the table.}
+  set_down_z: {default: 0.9 m, unit: m, min: 0.7 m, max: 3 m, description: The vehicle's height when it lets go there (the package then hangs about 20 cm above the ground).}
 events:
   takeoff:
     description: Take off (when not autonomous).
-    ignore: [launch, hovering, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
+    ignore: [launch, hovering, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control]
   pick:
     description: Start picking (when not autonomous).
-    ignore: [landed, launch, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
+    ignore: [landed, launch, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control]
   land:
     description: Stop and land - fly back over the take-off point and land, the run unfinished.
     ignore: [landed, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
@@ -84,16 +88,28 @@ interrupts:
     except: [landed, manual_control, touchdown, emergency_touchdown, done, aborted, landed_low_battery, landed_unfinished]
     resume: true
     description: The pilot's switch takes the vehicle back in every state off the ground; the mission goes on when the pilot hands back in the air.
-  - when: battery.percent < $min_battery
+  - when: battery.percent < $critical_battery
     to: touchdown
     except: [landed, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
     do:
       - set: {low_battery: true}
-      - log: low battery, landing
-    description: A low battery lands the vehicle (the original only raised an ignored abort).
+      - release
+      - log: battery critical, landing where the vehicle is
+    description: >
+      A battery with no charge to spare lands the vehicle where it is. A package still held is
+      let go of first: landing with it hanging under the arm would set the vehicle down on it.
+  - when: battery.percent < $min_battery
+    to: low_battery_home
+    except: [landed, low_battery_home, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    do:
+      - set: {low_battery: true}
+      - log: low battery, flying back to land
+    description: >
+      A low battery takes the vehicle back over the take-off point to land, not down onto the
+      table or the shelf wherever it is (the original only raised an ignored abort).
   - when: not arm.powered for 300 ms
     to: hovering
-    except: [landed, launch, hovering, going_home, giving_up, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    except: [landed, launch, hovering, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
     resume: true
     do:
       - release
@@ -109,7 +125,7 @@ interrupts:
       a shorter outage is flown through on the held last good values (S25).
   - event: land
     to: giving_up
-    except: [landed, going_home, giving_up, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
+    except: [landed, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control, done, aborted, landed_low_battery, landed_unfinished]
     do:
       - log: the operator asked to land
     description: The operator's 'land', from every state in the air; the run ends unfinished.
@@ -320,8 +336,12 @@ states:
     transitions:
       - outcome: reached
         to: touchdown
-      - outcome: diverged
-        to: touchdown
+      # A gust or a push threw it off: try again once it has passed. Landing short of home
+      # after the third leaves the task as it was: success still needs what touchdown's
+      # transitions check.
+      - outcome: diverged  # missionlang: disable=L013
+        to: going_home
+        retry: {max: 2, then: touchdown}
       - after: 30 s
         to: touchdown
   giving_up:
@@ -333,9 +353,68 @@ states:
     transitions:
       - outcome: reached
         to: touchdown
-      - outcome: diverged
-        to: touchdown
+      - outcome: diverged  # a gust or a push threw it off: try again once it has passed
+        to: giving_up
+        retry: {max: 2, then: touchdown}
       - after: 30 s
+        to: touchdown
+  low_battery_home:
+    description: >
+      A low battery with charge to spare - back over the take-off point at the flight height,
+      clear of the table and the shelf, to land there. A package still in the gripper is put
+      down first on clear ground beside it (set_down_x), let go of from low (set_down_z), so
+      that the vehicle neither lands on it nor drops it onto the table. Below
+      critical_battery the vehicle lands wherever it is instead (an interrupt).
+    initial: leaving
+    states:
+      leaving:
+        behavior: goto
+        with: {x: $home_x, z: $height}
+        transitions:
+          - outcome: reached
+            when: gripper.engaged
+            to: setting_down
+          - outcome: reached
+            to: over_home
+          - outcome: diverged
+            to: not_home
+      setting_down:
+        description: Down beside the take-off point, the package hanging just above the ground.
+        behavior: goto
+        with: {x: $set_down_x, z: $set_down_z}
+        transitions:
+          - outcome: reached
+            to: clearing
+            do:
+              - release
+              - log: low battery, package put down beside the take-off point
+          - outcome: diverged
+            to: clearing
+            do:
+              - release
+      clearing:
+        description: Back up and over the take-off point, clear of the package.
+        behavior: goto
+        with: {x: $home_x, z: $height}
+        transitions:
+          - outcome: reached
+            to: over_home
+          - outcome: diverged
+            to: not_home
+      over_home:
+        final: success
+      not_home:
+        final: failure
+    transitions:
+      - event: land
+        to: touchdown
+        do:
+          - log: the operator asked to land, landing where the vehicle is
+      - outcome: done
+        to: touchdown
+      - outcome: failed
+        to: touchdown
+      - after: 60 s
         to: touchdown
   touchdown:
     use: lib/touchdown.yaml
@@ -351,10 +430,11 @@ states:
       - outcome: failed
         to: aborted
   emergency_touchdown:
-    description: The safe state (an abort, a failure nothing handles) - fold the arm and land where the vehicle is; the run is aborted.
+    description: The safe state (an abort, a failure nothing handles) - let go of a held package, fold the arm and land where the vehicle is; the run is aborted.
     use: lib/touchdown.yaml
     enter:
       - set: {cut_short: true}
+      - release
     transitions:
       - outcome: done
         when: var.low_battery

@@ -249,8 +249,12 @@ states:
     transitions:
       - outcome: reached
         to: touchdown
-      - outcome: diverged
-        to: touchdown
+      # A gust or a push threw it off: try again once it has passed. Landing short of home
+      # after the third leaves the task as it was: success still needs what touchdown's
+      # transitions check.
+      - outcome: diverged  # missionlang: disable=L013
+        to: going_home
+        retry: {max: 2, then: touchdown}
       - after: 30 s
         to: touchdown
   touchdown:

@@ -432,3 +432,72 @@ def test_land_on_its_side_is_tipped_not_done() -> None:
         land.start(ctx, params, 0.0)  # type: ignore[arg-type]
         ctx.signals.update({"autopilot.armed": False, "pose.pitch": pitch})
         assert land.step(ctx, 0.02).status == expected  # type: ignore[arg-type]
+
+
+# ---------------------------------------------------------------------- disturbances
+def _pushed_hover(hover_world: Path, newtons: float) -> Flown:
+    from missionlang.faults import Fault
+
+    return Flown("hover", {"duration": "10 s"}, hover_world, 15.0, before=lambda adapter:
+                 adapter.schedule_faults([Fault("external_force", 2.0, 60.0,
+                                                {"x": -newtons})]))
+
+
+def test_hover_holds_a_sudden_5_newton_push_with_the_observer(hover_world: Path,
+                                                              monkeypatch: Any) -> None:
+    """The sensor press's force (the wall world's threshold, 3-5 N) applied as a sudden,
+    lasting push: the disturbance observer holds it; the integral alone lets the vehicle
+    stray past max_error (0.5 m) before it builds up."""
+    from missionlang_behaviors import _flight
+
+    held = _pushed_hover(hover_world, 5.0)
+    assert held.outcome == "done"
+    assert max(abs(t["flight.error.x"]) for t in held.ticks if "flight.error.x" in t) < 0.5
+    assert abs(held.last["pose.x"]) < 0.1  # and it came back over its hold point
+    monkeypatch.setattr(_flight.ReferenceFlight, "_compensate",
+                        lambda self, t, signals, v: tuple(self._disturbance))
+    assert _pushed_hover(hover_world, 5.0).outcome == "diverged"
+
+
+def test_a_push_beyond_the_limit_is_diverged_at_once(hover_world: Path) -> None:
+    """12 N is past the limit (a quarter of the 3.2 kg vehicle's weight, 7.8 N): 'diverged'
+    within a second of the push, not after drifting away, and no crash."""
+    run = _pushed_hover(hover_world, 12.0)
+    assert run.outcome == "diverged"
+    assert run.ticks[-1]["pose.x"] > -1.0
+    assert len(run.ticks) / 50.0 < 2.0 + 1.5
+    assert max(abs(t["pose.pitch"]) for t in run.ticks) < math.radians(45.0)
+
+
+def test_the_observer_compensates_the_external_acceleration_less_the_drag() -> None:
+    from missionlang_behaviors._flight import (
+        DEADBAND_M_S2,
+        DRAG_PER_S,
+        MAX_DISTURBANCE_M_S2,
+        ReferenceFlight,
+    )
+
+    flight = ReferenceFlight(observe=True)
+    signals = {"estimator.external_acceleration.x": -1.0,
+               "estimator.external_acceleration.y": 0.5}
+    cx, cy, _ = flight._compensate(0.0, signals, (0.5, 0.0, 0.0))
+    # the drag on the velocity through the estimator's filter (one sample: a tenth of it)
+    ox, oy = -1.0 + DRAG_PER_S * 0.05, 0.5
+    keep = (math.hypot(ox, oy) - DEADBAND_M_S2) / math.hypot(ox, oy)
+    assert cx == pytest.approx(keep * ox) and cy == pytest.approx(keep * oy)
+    assert not flight.overwhelmed
+    calm = {"estimator.external_acceleration.x": 0.1}  # the wind, the arm: the integral's
+    assert ReferenceFlight(observe=True)._compensate(0.0, calm, (0.0, 0.0, 0.0))[0] == 0.0
+    blind = ReferenceFlight()  # the contact behaviors': no observer
+    assert blind._compensate(0.0, signals, (0.0, 0.0, 0.0)) == (0.0, 0.0, 0.0)
+    strong = {"estimator.external_acceleration.x": -3.0 * MAX_DISTURBANCE_M_S2}
+    cx, _, _ = flight._compensate(1.0, strong, (0.0, 0.0, 0.0))
+    assert cx == pytest.approx(-MAX_DISTURBANCE_M_S2) and not flight.overwhelmed  # limited
+    flight._compensate(1.49, strong, (0.0, 0.0, 0.0))
+    assert not flight.overwhelmed
+    flight._compensate(1.5, strong, (0.0, 0.0, 0.0))
+    assert flight.overwhelmed
+    flight._compensate(1.52, signals, (0.0, 0.0, 0.0))
+    assert not flight.overwhelmed  # back within the limit
+    missing = ReferenceFlight(observe=True)  # an adapter or an old log without the signal
+    assert missing._compensate(0.0, {}, (0.0, 0.0, 0.0)) == (0.0, 0.0, 0.0)

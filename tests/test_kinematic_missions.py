@@ -35,14 +35,7 @@ MISSIONS = sorted((REPO / "missions").glob("*.yaml"))
 DT = 0.02
 #: Where the kinematic double does not reach the sim's final state, and why (kept honest:
 #: each is an xfail(strict), so a change that makes them agree fails until this is updated).
-KNOWN_MISMATCHES = {
-    "pick_place_no_recovery": (
-        "seed 0 in the sim: the red package, carried up without the lift test, knocks the "
-        "green one over on the table (its marker ends face down, never seen again) and the "
-        "blue one, put down with an end over the board's back edge, falls off its slot; the "
-        "kinematic double has no collisions between packages and no tipping, so it places "
-        "all three ('done'), the sim 'landed_unfinished'"),
-}
+KNOWN_MISMATCHES: dict[str, str] = {}
 
 
 # ---------------------------------------------------------------------- helpers

@@ -275,3 +275,71 @@ def test_an_unknown_state_in_ignore_is_located(tmp_path: Path) -> None:
         "ignore: [landing]", "ignore: [landng]")
     out = CliRunner().invoke(app, ["validate", str(_write(tmp_path, text))]).output
     assert "ML300" in out and "unknown state 'landng'" in out and ":6:" in out
+
+
+_L016_BASE = """\
+missionlang: 1
+name: l016_hand_off
+initial: climbing
+interrupts:
+  - when: battery.percent < 20 %
+    to: waiting
+    except: [waiting, landing, down, stopped]
+states:
+  climbing:
+    behavior: takeoff
+    with: {height: 1 m}
+    transitions:
+      - {outcome: done, to: holding}
+      - {outcome: manual, to: stopped}
+      - {outcome: not_armed, to: stopped}
+      - {outcome: diverged, to: landing}
+  holding:
+    behavior: hover
+    with: {duration: 5 s}
+    transitions:
+      - {outcome: done, to: landing}
+      - {outcome: diverged, to: landing}
+  waiting:
+    description: Waits for the pilot to take the vehicle down.
+    transitions:
+      - when: GUARD
+        to: stopped
+  landing:
+    behavior: land
+    transitions:
+      - {outcome: done, to: down}
+      - {outcome: manual, to: stopped}
+      - {outcome: not_disarmed, to: stopped}
+      - {outcome: diverged, to: stopped}
+      - {outcome: tipped, to: stopped}
+  down: {final: success}
+  stopped: {final: failure}
+"""
+
+
+@pytest.mark.parametrize(("guard", "warns"), [
+    ("not autopilot.armed", False),          # the pilot has landed it: motors off
+    ("autopilot.armed == false", False),
+    ("autopilot.sdk_mode and not autopilot.armed", False),
+    ("pose.z < 0.5 m", True),                 # low is not down: still in the air
+    ("not autopilot.sdk_mode", False),        # the pilot has it
+    ("autopilot.sdk_mode", True),             # still the executive's, and the run ends
+])
+def test_l016_ends_a_path_where_the_vehicle_is_handed_off(guard: str, warns: bool) -> None:
+    codes = _codes(_L016_BASE.replace("GUARD", guard))
+    assert ("L016" in codes) is warns, codes
+
+
+def test_l016_names_the_path_and_a_landing_ends_it() -> None:
+    result = compile_text(_L016_BASE.replace("GUARD", "pose.z < 0.5 m"), name="m.yaml")
+    assert result.mission is not None
+    (finding,) = [d for d in lint_mission(result.mission) if d.code == "L016"]
+    assert "interrupt 0 (to 'waiting')" in finding.message
+    assert "can end the run in 'stopped' without landing" in finding.message
+    assert finding.line == 5  # the interrupt
+    # the same edge into a landing first: clean (a failed landing is the last resort's)
+    text = _L016_BASE.replace("GUARD", "pose.z < 0.5 m").replace(
+        "      - when: pose.z < 0.5 m\n        to: stopped", "      - when: pose.z < 0.5 m\n"
+        "        to: landing")
+    assert "L016" not in _codes(text)

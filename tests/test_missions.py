@@ -74,7 +74,9 @@ EXPECTED_END = {
     "waypoint_tour.yaml": ("success", "on_ground"),
     "visual_servo.yaml": ("success", "on_ground"),
     "pick_place.yaml": ("success", "done"),
-    "pick_place_no_recovery.yaml": ("failure", "landed_unfinished"),  # no second try at a slot
+    # seed 0 places all three without a second try (seed 2 draws an attach failure, which it
+    # does not retry: landed_unfinished); the campaign measures how often it fails
+    "pick_place_no_recovery.yaml": ("success", "done"),
     "preflight.yaml": ("success", "ready"),
     "sensor_place.yaml": ("success", "done"),
 }

@@ -33,7 +33,9 @@ states:
         to: failed
       - outcome: not_armed
         to: failed
-      - outcome: diverged
+      # A climb that diverges ends this fragment in the air, 'failed': the mission that
+      # uses it lands from there (pick_place and sensor_place do), so L016 is theirs.
+      - outcome: diverged  # missionlang: disable=L016
         to: failed
   airborne:
     final: success

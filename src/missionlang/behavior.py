@@ -95,6 +95,12 @@ class Behavior(ABC):
     # losing it, or None when it does not notice: then the mission must, with a guard or an
     # interrupt on the resource's signal (lint rule L015).
     needs: ClassVar[Mapping[str, str | None]] = {}
+    # True for a behavior that brings the vehicle down onto the ground (``land``): the linter
+    # (L016) counts a safety path through a state running it as one that lands.
+    lands: ClassVar[bool] = False
+    # The outcomes after which the vehicle is not flying under the executive's commands: on
+    # the ground (motors never armed, landed) or with the pilot. L016 ends a path there.
+    hands_off_outcomes: ClassVar[tuple[str, ...]] = ()
 
     @classmethod
     def blocks(cls, params: Mapping[str, Any]) -> bool:

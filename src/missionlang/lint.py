@@ -1,6 +1,6 @@
 """The mission linter: the recovery story checked before a mission flies (docs/lint-rules.md).
 
-Owns the rules (``RULES``: stable codes L001-L015 with their default severity and a title),
+Owns the rules (``RULES``: stable codes L001-L016 with their default severity and a title),
 :func:`lint_mission`, which runs them on a compiled :class:`~missionlang.ir.Mission` and returns
 findings as :class:`~missionlang.diagnostics.Diagnostic` records (each with a counter-example
 path from the initial state where one exists), the ``# missionlang: disable=CODE`` line
@@ -61,6 +61,7 @@ RULES: Mapping[str, Rule] = {r.code: r for r in (
     Rule("L013", "safety path that can end in success", Severity.WARNING),
     Rule("L014", "declared event dropped silently", Severity.WARNING),
     Rule("L015", "needed resource lost with no way out", Severity.WARNING),
+    Rule("L016", "safety path that can end in the air", Severity.WARNING),
 )}
 
 #: Where each rule is explained (SARIF's helpUri must be an absolute URI).
@@ -186,13 +187,16 @@ def _trigger_text(t: ir.Transition) -> str:
 
 def lint_mission(mission: ir.Mission, *, can_block: Mapping[str, bool] | None = None,
                  signals: SignalCatalogue | None = None,
-                 needs: Mapping[str, Mapping[str, str | None]] | None = None
+                 needs: Mapping[str, Mapping[str, str | None]] | None = None,
+                 flight: Mapping[str, tuple[str, frozenset[str]]] | None = None
                  ) -> list[Diagnostic]:
     """Every finding of every rule on ``mission``, in file and line order. ``can_block`` maps
     a state's name to whether its behavior can run forever with its params (default: each
     behavior class's ``blocks(params)``, from the behavior registry); ``signals`` is the
     catalogue guards were checked against (default: the standard signals, the behaviors'
-    published ones and the mission's variables)."""
+    published ones and the mission's variables); ``flight`` maps a behavior state to
+    ``flies`` or ``lands`` and the outcomes that hand the vehicle off (default: from each
+    behavior class's ``needs``, ``lands`` and ``hands_off_outcomes``)."""
     if can_block is None:
         can_block = _can_block(mission)
     if signals is None:
@@ -212,7 +216,10 @@ def lint_mission(mission: ir.Mission, *, can_block: Mapping[str, bool] | None = 
     findings += _bare_numbers(mission, signals)
     findings += _safety_to_success(model, reached)
     findings += _dropped_events(model, reached)
-    findings += _lost_resources(model, reached, _needs(mission) if needs is None else needs)
+    needs = _needs(mission) if needs is None else needs
+    findings += _lost_resources(model, reached, needs)
+    findings += _ends_in_air(model, reached, _flight(mission, needs) if flight is None
+                             else flight)
     findings.sort(key=lambda d: (d.file, d.line, d.column, d.code))
     return findings
 
@@ -651,6 +658,163 @@ def _safety_to_success(model: _Model, reached: Mapping[str, tuple[str, str] | No
             "('do: [set: {aborted: true}]') that the success transition checks "
             "('when: not var.aborted'); an interrupt that pauses and hands back says "
             "'resume: true'"))
+    return out
+
+
+def _flight(mission: ir.Mission, needs: Mapping[str, Mapping[str, str | None]]
+            ) -> dict[str, tuple[str, frozenset[str]]]:
+    """Each behavior state: ``lands`` when its behavior lands the vehicle, ``flies`` when it
+    flies it (it needs the autopilot's SDK mode), with the outcomes after which the vehicle
+    is on the ground or with the pilot; other states are absent."""
+    from missionlang.registry import behaviors
+
+    registry = behaviors()
+    out: dict[str, tuple[str, frozenset[str]]] = {}
+    for state in mission.states.values():
+        if state.behavior is None:
+            continue
+        try:
+            cls = registry.get(state.behavior)
+            lands = bool(getattr(cls, "lands", False))
+            off = frozenset(getattr(cls, "hands_off_outcomes", ()) or ())
+        except Exception:  # a broken plugin: the compiler has reported it
+            continue
+        if lands:
+            out[state.name] = ("lands", off)
+        elif "sdk_mode" in needs.get(state.name, {}):
+            out[state.name] = ("flies", off)
+    return out
+
+
+def _hands_over(guard: ir.Guard | None) -> bool:
+    """Whether an edge's guard can only hold with the vehicle out of the executive's hands:
+    one of its 'and' terms is ``not autopilot.sdk_mode`` (the pilot has it) or ``not
+    autopilot.armed`` (the motors are off)."""
+    from missionlang.guards import Boolean, Logic, Not
+
+    if guard is None:
+        return False
+    try:
+        expr = parse_guard(guard.text).expr
+    except GuardError:
+        return False
+    terms = [expr]
+    while terms:
+        e = terms.pop()
+        if isinstance(e, Logic) and e.op == "and":
+            terms += [e.left, e.right]
+        elif isinstance(e, Not) and isinstance(e.operand, Name) \
+                and e.operand.name in _HANDED_OVER:
+            return True
+        elif isinstance(e, Compare) and e.op in ("==", "!=") and isinstance(e.left, Name) \
+                and e.left.name in _HANDED_OVER and isinstance(e.right, Boolean) \
+                and e.right.value is (e.op == "!="):
+            return True
+    return False
+
+
+_HANDED_OVER = frozenset({"autopilot.sdk_mode", "autopilot.armed"})
+
+
+def _ends_in_air(model: _Model, reached: Mapping[str, tuple[str, str] | None],
+                 flight: Mapping[str, tuple[str, frozenset[str]]]) -> list[Diagnostic]:
+    """L016: from each safety edge out of a state that flies the vehicle, follow the mission
+    (with the variables the path sets); a top-level final state reached before the path
+    enters a state that lands the vehicle, or takes an edge that holds only once the pilot
+    has the vehicle or its motors are off (a guard on the switch, or a behavior's outcome
+    that says so: takeoff's ``not_armed``, ``manual``), ends the run in the air: only the
+    last resort (S24) would then bring it down. A landing that is tried and fails is the last
+    resort's by design, so a path through a landing state is not followed further."""
+    m = model.m
+    steps = _Steps(model, {k: p.value for k, p in m.params.items()})
+    configs = _configurations(model, steps)
+    out: list[Diagnostic] = []
+    reported: set[tuple[str, int, int, str]] = set()
+
+    def kind(leaf: str) -> str | None:
+        entry = flight.get(leaf)
+        return None if entry is None else entry[0]
+
+    def stops(here: str, e: _Edge, leaf: str) -> bool:
+        guard = e.interrupt.guard if e.interrupt is not None else (
+            e.transition.guard if e.transition is not None else None)
+        t = e.transition
+        handed = (t is not None and t.trigger is ir.TriggerKind.OUTCOME and here in flight
+                  and t.outcome in flight[here][1])
+        return kind(leaf) == "lands" or handed or _hands_over(guard)
+
+    def fires(here: str, e: _Edge) -> bool:
+        """An outcome edge fires from a behavior state only on an outcome its behavior has
+        (an enclosing state's ``outcome: done`` is its final child's, S14)."""
+        state, t = model.states[here], e.transition
+        if t is None or t.trigger is not ir.TriggerKind.OUTCOME \
+                or state.kind is ir.StateKind.FINAL:
+            return True
+        return t.outcome in state.outcomes or t.outcome == ERROR_OUTCOME
+
+    def starts() -> Iterator[tuple[str, _Edge]]:
+        """The safety edges (L013's), and the transitions on a failure outcome: a
+        recovery edge is a safety path too."""
+        yield from _safety_starts(model, reached)
+        for leaf in reached:
+            failures = model.states[leaf].failure_outcomes
+            for e in model.edges[leaf]:
+                t = e.transition
+                if t is not None and t.trigger is ir.TriggerKind.OUTCOME and not e.give_up \
+                        and t.outcome in failures and fires(leaf, e):
+                    yield leaf, e
+
+    for leaf, start in starts():
+        if kind(leaf) != "flies" or stops(leaf, start, start.target_leaf):
+            continue
+        origin = _edge_origin(model, leaf, start)
+        key = (origin.file, origin.line, origin.column, start.label.split(" (")[0])
+        if key in reported:
+            continue
+        facts_here = configs.get(leaf, set()) if configs is not None else {()}
+        parents: dict[_Config, tuple[_Config, str] | None] = {}
+        queue: deque[_Config] = deque()
+        for facts in facts_here:
+            for e, nxt in steps((leaf, facts)):
+                if e is start or (e.label == start.label and e.target_leaf == start.target_leaf
+                                  and e.interrupt is start.interrupt):
+                    if nxt not in parents and not stops(leaf, e, nxt[0]):
+                        parents[nxt] = None
+                        queue.append(nxt)
+        found: _Config | None = None
+        while queue and len(parents) < _SAFETY_SEARCH_LIMIT:
+            node = queue.popleft()
+            state = model.states[node[0]]
+            if state.kind is ir.StateKind.FINAL and state.parent is None:
+                found = node
+                break
+            for e, nxt in steps(node):
+                if nxt not in parents and fires(node[0], e) and not stops(node[0], e, nxt[0]):
+                    parents[nxt] = (node, e.label)
+                    queue.append(nxt)
+        if found is None:
+            continue
+        reported.add(key)
+        leaves = [found[0]]
+        link = parents[found]
+        while link is not None:
+            leaves.append(link[0][0])
+            link = parents[link[0]]
+        path = " → ".join([leaf, *reversed(leaves)])
+        what = {"abort": "the built-in 'abort'", "unhandled failure": "an unhandled failure",
+                "unhandled 'failed'": "an unhandled 'failed'"}.get(start.label)
+        if what is None and start.interrupt is not None:
+            what = f"interrupt {start.interrupt.index} (to '{start.interrupt.target}')"
+        elif what is None:
+            what = (f"the give-up of {start.label}" if start.give_up
+                    else f"the recovery edge on {start.label}")
+        out.append(_finding(
+            "L016", origin, f"{what} from '{leaf}', where the vehicle flies, can end the run "
+            f"in '{found[0]}' without landing (path: {path})",
+            "route the safety path through a landing (a state running 'land', or the "
+            "mission's 'touchdown' from missions/lib) before its final state; the last "
+            "resort (S24) lands what a run leaves in the air, but a mission should not rely "
+            "on it"))
     return out
 
 
