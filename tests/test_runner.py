@@ -528,13 +528,20 @@ def test_keyboard_interrupt_stops_the_behavior_and_writes_the_end(tmp_path: Path
 def test_sigint_stops_after_the_current_tick(tmp_path: Path) -> None:
     mission = _compile(HOLD, tmp_path)
     Holder.stops.clear()
+    # A suite started with SIGINT ignored (nohup) must still test the handler: the runner
+    # keeps an ignored SIGINT ignored, as it should for such a process, so install Python's.
+    original = signal.signal(signal.SIGINT, signal.default_int_handler)
     previous = signal.getsignal(signal.SIGINT)
 
     def status(t: float, state: str) -> None:
         if t == 0.3:
             signal.raise_signal(signal.SIGINT)
 
-    summary = run_mission(mission, KinematicAdapter(), status=status, until_s=5.0)
+    try:
+        summary = run_mission(mission, KinematicAdapter(), status=status, until_s=5.0)
+    finally:
+        after = signal.getsignal(signal.SIGINT)
+        signal.signal(signal.SIGINT, original)
     assert summary.outcome is RunOutcome.INTERRUPTED
     # that tick finished, no other of the mission's ran; the vehicle, in the air, was landed
     assert summary.transitions == [] and summary.ended_by == "last_resort"
@@ -542,7 +549,7 @@ def test_sigint_stops_after_the_current_tick(tmp_path: Path) -> None:
     assert summary.last_resort["started_s"] == pytest.approx(0.32)
     assert summary.last_resort["result"] == "landed"
     assert Holder.stops == [StopReason.SHUTDOWN]
-    assert signal.getsignal(signal.SIGINT) is previous  # the handler is put back
+    assert after is previous  # the handler is put back
 
 
 def test_an_error_in_the_callers_hook_propagates_after_a_clean_stop(tmp_path: Path) -> None:
