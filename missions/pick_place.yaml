@@ -15,7 +15,7 @@ description: >
   whose retries are used up flies home and lands (giving_up). Safety: the pilot's switch takes
   over at any time (manual_control) and hands back to hovering, a low battery flies back over
   the take-off point (putting a held package down on clear ground beside it) and lands there
-  (low_battery_home), a critical one lands where the vehicle is, losing the arm's power goes to hovering until it comes back, the operator's 'land' flies home
+  (low_battery_home), a critical one lands where the vehicle is, losing the arm's power goes to hovering until it comes back (an arm that sagged elbow-down is folded first, refolding_arm), the operator's 'land' flies home
   and lands from any state in the air, and an abort or a failure nothing handles lands where the
   vehicle is (emergency_touchdown). Only a run that placed every package and was not cut short
   (no give-up, 'land', abort or low battery) ends in done (success).
@@ -57,10 +57,10 @@ params:
 events:
   takeoff:
     description: Take off (when not autonomous).
-    ignore: [launch, hovering, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control]
+    ignore: [launch, hovering, refolding_arm, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control]
   pick:
     description: Start picking (when not autonomous).
-    ignore: [landed, launch, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control]
+    ignore: [landed, launch, refolding_arm, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control]
   land:
     description: Stop and land - fly back over the take-off point and land, the run unfinished.
     ignore: [landed, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
@@ -154,6 +154,16 @@ states:
       - arm_pose: {x: 18 cm, z: 51 cm}
     behavior: hover
     transitions:
+      # An arm that lost its power sagged under its own weight and may hang elbow-down
+      # (q2 > 0; every pose of this mission is elbow-up, q2 < -0.3 rad): the Cartesian
+      # controller keeps the branch it starts on, so the package would be carried, and put
+      # down, with the elbow the wrong way (fault matrix: a package released 35 deg askew fell
+      # off the top board). Fold it in joint space first, then take the pose again.
+      - when: arm.powered and arm.joint2 > 0.1 rad for 300 ms
+        to: refolding_arm
+        recovery: true
+        retry: {max: 3, then: giving_up}
+        description: The arm came back from a power loss bent the wrong way; fold it first.
       - when: $autonomous and arm.powered and gripper.engaged for 1 s
         to: pre_place
         description: Still holding a package (after a fault), so place it first.
@@ -166,6 +176,19 @@ states:
         to: touchdown
       - after: 2 min
         to: touchdown
+  refolding_arm:
+    description: Fold the arm in joint space (back onto its elbow-up branch), then hover again.
+    behavior: arm
+    with: {action: fold}
+    transitions:
+      - outcome: done
+        to: hovering
+      - outcome: unpowered
+        to: hovering
+      - outcome: unreachable
+        to: giving_up
+      - outcome: timed_out
+        to: giving_up
   waiting_for_pick:
     description: Choose the closest visible package not yet on its slot (never a slot marker).
     behavior: select_package

@@ -200,19 +200,19 @@ def test_coverage_reports_recovery_edges_first(tmp_path: Path) -> None:
     result = CliRunner().invoke(app, ["test", str(repo_scenarios), "--coverage"])
     assert result.exit_code == 0, result.output
     out = result.output
-    assert "coverage of pick_place (missions/pick_place.yaml): recovery edges 17/17" in out
+    assert "coverage of pick_place (missions/pick_place.yaml): recovery edges 18/18" in out
     assert "coverage of preflight (missions/preflight.yaml): recovery edges 2/2" in out
     assert "coverage of sensor_place (missions/sensor_place.yaml): recovery edges 10/10" in out
     # One scenario alone leaves edges untaken: recovery edges first, the untaken ones first.
     one = CliRunner().invoke(app, ["test", str(repo_scenarios / "pick_place_marker_lost.yaml"),
                                    "--coverage"])
     report = one.output[one.output.index("coverage of pick_place"):].splitlines()
-    assert "recovery edges 1/17" in report[0]
+    assert "recovery edges 1/18" in report[0]
     lines = [line for line in report[1:] if line.strip()]
     kinds = ["recovery" in line.split("(")[0] for line in lines]
-    assert kinds == sorted(kinds, reverse=True) and kinds.count(True) == 17
-    assert all(line.split()[:2] == ["NEVER", "recovery"] for line in lines[:16])
-    assert "pre_pick -> reset_visual_servoing  outcome 'lost'" in lines[16]
+    assert kinds == sorted(kinds, reverse=True) and kinds.count(True) == 18
+    assert all(line.split()[:2] == ["NEVER", "recovery"] for line in lines[:17])
+    assert "pre_pick -> reset_visual_servoing  outcome 'lost'" in lines[17]
     as_json = CliRunner().invoke(app, ["test", str(repo_scenarios), "--coverage", "-f", "json"])
     data = json.loads(as_json.output)
     (cover,) = [c for c in data["coverage"] if c["mission"] == "preflight"]
