@@ -8,7 +8,8 @@ description: >
   back and lands, and any other flight failure, a low battery or an abort lands where the
   vehicle is (emergency_landing): each of those ends in landed_early (a failure), so only a
   whole tour ends in on_ground (success). It takes off only with the battery above
-  'min_battery'.
+  'min_battery'. The pilot's switch takes over at any time; handed back in the air, the tour
+  resumes the step it was in (flight.history).
 rate: 50 Hz
 adapter: sim
 params:
@@ -63,57 +64,66 @@ states:
     with: {height: 1.2 m}
     transitions:
       - outcome: done
-        to: climbing
+        to: flight
       - outcome: manual
         to: manual_control
       - outcome: not_armed
         to: aborted
       - outcome: diverged
         to: emergency_landing
-  climbing:
-    description: Up to the cruise height with the acceleration-based controller.
-    behavior: goto
-    with: {z: $cruise_height, controller: accel}
-    transitions:
-      - outcome: reached
-        to: touring
-      - outcome: diverged
-        to: returning
-        do:
-          - set: {cut_short: true}
-  touring:
-    description: Two legs over the table, each relative to the last, flown by the MPC.
-    behavior: waypoints
-    with:
-      relative: true
-      controller: mpc
-      points:
-        - {x: $leg}
-        - {x: $leg, z: -0.1 m}
-    transitions:
-      - outcome: reached
-        to: returning
-      - outcome: diverged
-        to: returning
-        do:
-          - set: {cut_short: true}
-  returning:
-    description: Back over the start, an absolute goto with the acceleration controller.
-    behavior: goto
-    with: {x: 0 m, z: 1.2 m, controller: accel}
-    transitions:
-      - outcome: reached
-        to: hovering
-      - outcome: diverged
-        to: emergency_landing
-  hovering:
-    behavior: hover
-    with: {duration: 2 s}
-    transitions:
-      - outcome: done
-        to: landing
-      - outcome: diverged
-        to: emergency_landing
+  flight:
+    description: >
+      The tour itself: climb, the two legs, back over the start, hover. It remembers the step
+      it was in (history: shallow), so the pilot's hand-back resumes that step (its behavior
+      starts again from where the vehicle is: a leg's relative waypoints count from there)
+      instead of skipping what is left of the tour.
+    history: shallow
+    initial: climbing
+    states:
+      climbing:
+        description: Up to the cruise height with the acceleration-based controller.
+        behavior: goto
+        with: {z: $cruise_height, controller: accel}
+        transitions:
+          - outcome: reached
+            to: touring
+          - outcome: diverged
+            to: returning
+            do:
+              - set: {cut_short: true}
+      touring:
+        description: Two legs over the table, each relative to the last, flown by the MPC.
+        behavior: waypoints
+        with:
+          relative: true
+          controller: mpc
+          points:
+            - {x: $leg}
+            - {x: $leg, z: -0.1 m}
+        transitions:
+          - outcome: reached
+            to: returning
+          - outcome: diverged
+            to: returning
+            do:
+              - set: {cut_short: true}
+      returning:
+        description: Back over the start, an absolute goto with the acceleration controller.
+        behavior: goto
+        with: {x: 0 m, z: 1.2 m, controller: accel}
+        transitions:
+          - outcome: reached
+            to: hovering
+          - outcome: diverged
+            to: emergency_landing
+      hovering:
+        behavior: hover
+        with: {duration: 2 s}
+        transitions:
+          - outcome: done
+            to: landing
+          - outcome: diverged
+            to: emergency_landing
   landing:
     behavior: land
     transitions:
@@ -149,11 +159,12 @@ states:
         to: aborted
   manual_control:
     description: >
-      The pilot flies. When the switch returns to SDK in the air the tour goes on (hovering,
-      then landing), unless it was already cut short: then the vehicle lands again.
+      The pilot flies. When the switch returns to SDK in the air the tour goes on from the
+      step it was in (flight.history: the leg being flown, or the climb if the pilot took over
+      during the take-off), unless it was already cut short: then the vehicle lands again.
     transitions:
       - when: autopilot.sdk_mode and pose.z > 0.5 m and not var.cut_short for 1 s
-        to: hovering
+        to: flight.history
       - when: autopilot.sdk_mode and pose.z > 0.5 m and var.cut_short for 1 s
         to: emergency_landing
       - when: autopilot.sdk_mode for 1 s

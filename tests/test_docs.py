@@ -44,3 +44,20 @@ def test_behaviors_reference_is_current() -> None:
     path = REPO / "docs" / "behaviors.md"
     assert path.read_text(encoding="utf-8") == expected, (
         "docs/behaviors.md is stale: run `missionlang behaviors --markdown > docs/behaviors.md`")
+
+
+def test_every_whole_mission_in_the_language_reference_compiles() -> None:
+    """The examples of docs/language.md that are whole missions compile (relative paths as
+    from missions/), so the reference cannot drift from the language."""
+    from missionlang.compiler import compile_text
+
+    text = (REPO / "docs" / "language.md").read_text(encoding="utf-8")
+    examples = [b for b in re.findall(r"```yaml\n(.*?)```", text, re.S)
+                if b.startswith("missionlang: 1")]
+    assert len(examples) >= 30
+    broken = []
+    for example in examples:
+        result = compile_text(example, name="example.yaml", base_dir=REPO / "missions")
+        if not result.ok:
+            broken.append((example.splitlines()[1], [d.message for d in result.diagnostics]))
+    assert broken == []

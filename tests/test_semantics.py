@@ -1042,3 +1042,175 @@ states:
     assert [f["where"] for f in rec.faults] == ["overrun"]
     run.tick()
     assert run.leaf == "stalled" and run.results[-1].finished is not None
+
+
+# ---------------------------------------------------------------------------------- S27
+HISTORY = """
+initial: work
+interrupts:
+  - event: ping
+    to: paused
+    resume: true
+states:
+  work:
+    history: {kind}
+    initial: one
+    states:
+      one:
+        transitions:
+          - event: go
+            to: two
+      two:
+        initial: two_a
+        enter:
+          - log: entered two
+        states:
+          two_a:
+            transitions:
+              - event: go
+                to: two_b
+          two_b:
+            behavior: script
+            with: {{after: 0.5 s}}
+            transitions:
+              - outcome: done
+                to: complete
+      complete: {{final: success}}
+    transitions:
+      - outcome: done
+        to: done
+  paused:
+    transitions:
+      - event: other
+        to: work.history
+  done: {{final: success}}
+"""
+
+
+def _entries(run: Run) -> list[str]:
+    return [name for r in run.results for entered, name in r.moves if entered]
+
+
+@pytest.mark.parametrize(("kind", "resumed"), [("shallow", "work.two.two_a"),
+                                               ("deep", "work.two.two_b")])
+def test_s27_history_re_enters_what_the_composite_remembered(
+        registry: Registry[type[Behavior]], kind: str, resumed: str) -> None:
+    """Shallow history re-enters the remembered child with its default entry; deep history
+    the innermost state, through its ancestors; entry actions run on the way down."""
+    run = Run(HISTORY.format(kind=kind), registry)
+    run.tick("go")
+    run.tick("go")
+    assert run.leaf == "work.two.two_b"
+    run.tick("ping")
+    assert run.leaf == "paused"
+    run.tick("other")
+    assert run.leaf == resumed
+    back = [n for entered, n in run.results[-1].moves if entered]
+    assert back[:2] == ["work", "work.two"]
+    assert back[-1] == resumed
+    assert ("work.two", "entered two") in run.results[-1].logs
+
+
+def test_s27_history_before_any_exit_is_the_initial_state(
+        registry: Registry[type[Behavior]]) -> None:
+    text = HISTORY.format(kind="deep").replace("initial: work", "initial: paused")
+    run = Run(text, registry)
+    run.tick("other")
+    assert run.leaf == "work.one"
+
+
+def test_s27_timers_restart_on_re_entry(registry: Registry[type[Behavior]]) -> None:
+    """A behavior re-entered through deep history starts again: its 0.5 s counts anew."""
+    run = Run(HISTORY.format(kind="deep"), registry)
+    run.tick("go")
+    run.tick("go")  # two_b entered at t = 0.2
+    run.until(5)  # 0.3 s into it
+    run.tick("ping")  # t = 0.6: paused
+    run.tick("other")  # t = 0.7: two_b again
+    assert run.leaf == "work.two.two_b"
+    run.until(11)  # t = 1.1: 0.4 s since the re-entry
+    assert run.leaf == "work.two.two_b"
+    run.until(13)  # t = 1.3: 0.6 s
+    assert run.leaf == "done"
+
+
+def test_s27_the_history_is_updated_at_each_exit(registry: Registry[type[Behavior]]) -> None:
+    run = Run(HISTORY.format(kind="shallow"), registry)
+    run.tick("ping")
+    run.tick("other")
+    assert run.leaf == "work.one"  # left from one: one again
+    run.tick("go")
+    run.tick("ping")
+    run.tick("other")
+    assert run.leaf == "work.two.two_a"
+
+
+def test_s27_a_state_named_history_keeps_its_meaning(
+        registry: Registry[type[Behavior]]) -> None:
+    """A mission written before history existed may have a child called 'history'."""
+    run = Run("""
+initial: a
+states:
+  a:
+    initial: b
+    states:
+      b:
+        transitions:
+          - event: go
+            to: a.history
+      history: {final: success}
+    transitions:
+      - outcome: done
+        to: end
+  end: {final: success}
+""", registry)
+    run.tick("go")
+    assert run.leaf == "end"
+
+
+@pytest.mark.parametrize(("body", "code", "message"), [
+    ("""
+initial: a
+states:
+  a:
+    initial: b
+    states:
+      b:
+        transitions:
+          - event: go
+            to: a.history
+""", "ML318", "'a.history' needs a composite state with 'history:', and 'a' declares none"),
+    ("""
+initial: a
+states:
+  a:
+    transitions:
+      - event: go
+        to: a.history
+""", "ML318", "'a.history' needs a composite state with 'history:', and 'a' declares none"),
+    ("""
+initial: a
+states:
+  a:
+    history: deep
+    transitions:
+      - event: go
+        to: a
+""", "ML205", "state 'a' has 'history' but no child states"),
+    ("""
+initial: a
+states:
+  a:
+    history: sometimes
+    initial: b
+    states:
+      b: {final: success}
+""", "ML2", "sometimes"),
+])
+def test_s27_history_diagnostics(registry: Registry[type[Behavior]], body: str, code: str,
+                                 message: str) -> None:
+    text = "missionlang: 1\nname: t\nevents: {go: g}\n" + textwrap.dedent(body)
+    result = compile_text(text, name="t.yaml", registry=registry)
+    assert not result.ok
+    assert any(d.code.startswith(code) and message in d.message for d in result.diagnostics), \
+        [(d.code, d.message) for d in result.diagnostics]

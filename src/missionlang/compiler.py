@@ -38,14 +38,17 @@ MISSION_KEYS = frozenset({"missionlang", "name", "description", "rate", "adapter
                           "params", "events", "variables", "initial", "safe_state", "interrupts",
                           "states"})
 STATE_KEYS = frozenset({"description", "behavior", "with", "use", "enter", "exit",
-                        "transitions", "final", "states", "initial"})
+                        "transitions", "final", "states", "initial", "history"})
 TRANSITION_KEYS = frozenset({"event", "outcome", "when", "after", "to", "do", "recovery",
                              "retry", "description"})
 INTERRUPT_KEYS = frozenset({"when", "event", "to", "except", "do", "description", "resume"})
 RETRY_KEYS = frozenset({"max", "then"})
 PARAM_LONG_KEYS = frozenset({"default", "unit", "min", "max", "description"})
 FINAL_KINDS = frozenset(k.value for k in ir.FinalKind)
+HISTORY_SUFFIX = "history"  # 'to: STATE.history' (S27)
 _REQUIRED_KEYS = ("missionlang", "name", "initial", "states")
+
+
 def _is_expression(text: str) -> bool:
     """Whether a ``set`` value is an expression rather than a quantity: it names a signal or
     variable, a param, or uses an operator (``var.count + 1``, ``pose.z``, ``not var.on``)."""
@@ -824,6 +827,31 @@ class _Compiler:
                           hint=suggestion_hint(ref, shorts, "states"))
         return None
 
+    def resolve_target(self, unit: _Unit, ref: str, scope: str | None, path: JsonPath
+                       ) -> tuple[str | None, bool]:
+        """A transition's or an interrupt's ``to``: a state, or ``STATE.history`` (S27), the
+        history of a composite that declares ``history:``. Returns the state and whether it is
+        entered through its history. A state that is itself named ``history`` keeps its
+        meaning (missions written before history existed)."""
+        base, dot, last = ref.rpartition(".")
+        if not dot or last != HISTORY_SUFFIX or self.find_state(ref, scope) is not None:
+            return self.resolve_ref(unit, ref, scope, path), False
+        found = self.resolve_ref(unit, base, scope, path)
+        if found is None:
+            return None, False
+        node = self.nodes[found]
+        if "history" not in node.data:
+            composite = bool(node.children or "states" in node.data or "use" in node.data)
+            if composite:
+                hint = (f"add 'history: shallow' (resume its active child) or 'history: "
+                        f"deep' (resume its innermost state) to '{node.short}'")
+            else:
+                hint = f"'{node.short}' has no child states; write 'to: {base}' to enter it"
+            self.problems.add(unit, path, "ML318", f"'{ref}' needs a composite state with "
+                              f"'history:', and '{node.short}' declares none", hint=hint)
+            return None, False
+        return found, True
+
     def find_state(self, ref: str, scope: str | None) -> str | list[str] | None:
         """Lexical lookup: the scope's children, then each enclosing scope, then a unique
         suffix anywhere in the mission."""
@@ -910,7 +938,20 @@ class _Compiler:
             used_file=node.used_file,
             description=data.get("description", ""),
             origin=origin,
+            history=self.history_kind(node, data, kind),
         )
+
+    def history_kind(self, node: _Node, data: Mapping[str, Any], kind: ir.StateKind
+                     ) -> ir.HistoryKind | None:
+        raw = data.get("history")
+        if raw is None:
+            return None
+        if kind is not ir.StateKind.COMPOSITE:
+            self.problems.add(node.unit, (*node.path, "history"), "ML318",
+                              f"state '{node.short}' has no child states to remember",
+                              hint="history: belongs on a composite state (states: or use:)")
+            return None
+        return ir.HistoryKind(raw)
 
     def behavior_params(self, cls: type[Behavior], given: Mapping[str, Any], unit: _Unit,
                         path: JsonPath) -> Mapping[str, Any]:
@@ -995,9 +1036,9 @@ class _Compiler:
         # Keys with a schema problem (already reported) are skipped; the rest is still checked.
         data = {k: v for k, v in original.items() if not unit.is_broken((*path, k))}
         ok = len(data) == len(original)
-        target = None
+        target, history = None, False
         if "to" in data:
-            target = self.resolve_ref(unit, data["to"], node.parent, (*path, "to"))
+            target, history = self.resolve_target(unit, data["to"], node.parent, (*path, "to"))
         ok &= target is not None
         event = data.get("event")
         if event is not None and not self.check_event(unit, event, (*path, "event")):
@@ -1051,15 +1092,16 @@ class _Compiler:
             outcome=outcome, guard=guard, after_s=after_s, actions=actions,
             recovery=bool(data.get("recovery", False)), retry=retry,
             description=data.get("description", ""), origin=self.origin(unit, path),
+            history=history,
         )
 
     def interrupt(self, unit: _Unit, index: int, original: Mapping[str, Any]
                   ) -> ir.Interrupt | None:
         path = ("interrupts", index)
         data = {k: v for k, v in original.items() if not unit.is_broken((*path, k))}
-        target = None
+        target, history = None, False
         if "to" in data:
-            target = self.resolve_ref(unit, data["to"], None, (*path, "to"))
+            target, history = self.resolve_target(unit, data["to"], None, (*path, "to"))
         guard = None
         ok = target is not None and len(data) == len(original)
         if "when" in data:
@@ -1080,7 +1122,7 @@ class _Compiler:
             return None
         return ir.Interrupt(index, target, guard, event, frozenset(excepted), actions,
                             data.get("description", ""), self.origin(unit, path),
-                            resume=bool(data.get("resume", False)))
+                            resume=bool(data.get("resume", False)), history=history)
 
     def check_event(self, unit: _Unit, event: str, path: JsonPath) -> bool:
         if event in self.events:

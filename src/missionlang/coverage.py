@@ -49,9 +49,9 @@ class Coverage:
 
     def __init__(self, mission: ir.Mission):
         self.mission = mission
-        edges = [Edge(t.id, t.source, t.target, _label(t), t.recovery)
-                 for t in mission.transitions()]
-        edges += [Edge(f"interrupt#{i.index}", "*", i.target,
+        edges = [Edge(t.id, t.source, t.target + ".history" * t.history, _label(t),
+                      t.recovery) for t in mission.transitions()]
+        edges += [Edge(f"interrupt#{i.index}", "*", i.target + ".history" * i.history,
                        f"interrupt [{i.guard.text if i.guard else i.event}]", True)
                   for i in mission.interrupts]
         self.edges = edges

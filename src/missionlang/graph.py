@@ -75,6 +75,7 @@ class Edge:
     give_up: bool = False  # the retry's 'then' edge
     outcome: str | None = None
     description: str = ""
+    history: bool = False  # to the target's history (S27): drawn to its H node
 
 
 def format_duration(seconds: float) -> str:
@@ -111,7 +112,7 @@ def edges(mission: ir.Mission) -> list[Edge]:
         if t.retry is not None:
             label = f"{base} retry ≤ {t.retry.max}"
         out.append(Edge(t.id, t.source, t.target, t.trigger, label, t.recovery, user_event,
-                        outcome=t.outcome, description=t.description))
+                        outcome=t.outcome, description=t.description, history=t.history))
         if t.retry is not None:
             out.append(Edge(f"{t.id}!retry", t.source, t.retry.then, t.trigger,
                             f"{base}, retries used up (max {t.retry.max})", False, user_event,
@@ -133,6 +134,8 @@ def legend_lines(mission: ir.Mission, overlay: RunOverlay | None) -> list[str]:
     lines = []
     for it in mission.interrupts:
         line = f"{it.index + 1}. {_interrupt_text(it)} → {it.target}"
+        if it.history:
+            line += ".history"
         if it.except_states:
             # The IR lists every descendant of an excepted state; name only the outermost.
             named = sorted(n for n in it.except_states
@@ -384,11 +387,18 @@ class _Dot:
             self.emit(inner, f"tooltip={_dot_str(state.description)};")
         if state.initial is not None:
             self.start(inner, state.name, state.initial)
+        if state.history is not None:  # S27: the history pseudo-state, H (shallow) or H*
+            mark = "H*" if state.history is ir.HistoryKind.DEEP else "H"
+            tip = _dot_str(f"{state.history.value} history")
+            self.emit(inner, f"{_dot_str(_history_node(state.name))} [shape=circle, "
+                             f"fixedsize=true, width=0.32, label={_dot_str(mark)}, "
+                             f"fillcolor=\"white\", tooltip={tip}];")
         self.scope(inner, state.name)
         self.emit(depth, "}")
 
     def ends(self, e: Edge) -> tuple[str, str]:
-        return self.tail_node(e.source, e), self.head_node(e.target)
+        head = _history_node(e.target) if e.history else self.head_node(e.target)
+        return self.tail_node(e.source, e), head
 
     def back_edges(self, all_edges: list[Edge]) -> set[str]:
         """Edges that go back against the flow from the initial state (found depth first, in
@@ -432,7 +442,7 @@ class _Dot:
         # Clip at a cluster's border only when the other end lies outside that cluster.
         if src_composite and not _is_within(head, e.source):
             attrs["ltail"] = _dot_str(f"cluster_{e.source}")
-        if dst_composite and not _is_within(tail, e.target):
+        if dst_composite and not e.history and not _is_within(tail, e.target):
             attrs["lhead"] = _dot_str(f"cluster_{e.target}")
         label = _wrap(e.label)
         if _is_within(e.source, e.target) and e.source != e.target or \
@@ -481,16 +491,20 @@ class _Dot:
         legend = _dot_str("#legend")
         self.emit(1, f"{legend} [shape=note, fillcolor={_dot_str(LEGEND_FILL)}, "
                      f"color={_dot_str(INTERRUPT_COLOR)}, label={table}];")
-        targets: dict[str, list[str]] = {}
+        targets: dict[tuple[str, bool], list[str]] = {}
         for it in self.m.interrupts:
-            targets.setdefault(it.target, []).append(str(it.index + 1))
-        for target, numbers in targets.items():
+            targets.setdefault((it.target, it.history), []).append(str(it.index + 1))
+        for (target, history), numbers in targets.items():
             attrs = {"label": _dot_str(", ".join(numbers)), "style": '"dashed"',
                      "color": _dot_str(INTERRUPT_COLOR), "fontcolor": _dot_str(INTERRUPT_COLOR),
                      "arrowsize": "0.7"}
-            if self.m.states[target].kind is ir.StateKind.COMPOSITE:
-                attrs["lhead"] = _dot_str(f"cluster_{target}")
-            self.emit(1, f"{legend} -> {_dot_str(self.head_node(target))} {_attrs(attrs)};")
+            if history:
+                head = _history_node(target)
+            else:
+                head = self.head_node(target)
+                if self.m.states[target].kind is ir.StateKind.COMPOSITE:
+                    attrs["lhead"] = _dot_str(f"cluster_{target}")
+            self.emit(1, f"{legend} -> {_dot_str(head)} {_attrs(attrs)};")
 
     def render(self) -> str:
         m = self.m
@@ -517,6 +531,10 @@ class _Dot:
         self.legend()
         self.emit(0, "}")
         return "\n".join(self.lines) + "\n"
+
+
+def _history_node(name: str) -> str:
+    return f"{name}#history"
 
 
 def _visit_text(n: int) -> str:
@@ -567,6 +585,8 @@ class _Mermaid:
             notes.append(f"use {used}")
         if name == self.m.safe_state:
             notes.append("safe state")
+        if state.history is not None:
+            notes.append(f"{state.history.value} history")
         if self.ov is not None:
             notes.append(_visit_text(self.ov.visits.get(name, 0)))
         title = state.short_name
@@ -625,6 +645,8 @@ class _Mermaid:
         if e.user_event:
             parts.append("event")
         parts.append(e.label)
+        if e.history:  # Mermaid has no history pseudo-state: the label says it
+            parts.append(f"to {states[e.target].short_name}.history")
         if (a, b) != (e.source, e.target):
             parts.append(f"({states[e.source].short_name} → {states[e.target].short_name})")
         taken = None if self.ov is None else self.ov.taken.get(e.id, 0)

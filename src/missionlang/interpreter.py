@@ -98,6 +98,7 @@ class _Entry:
     recovery: bool
     retry: ir.Retry | None
     name: str  # "<state>#<i>" or "interrupt#<i>"
+    history: bool = False  # to the target's history (S27)
 
 
 class _Context:
@@ -201,6 +202,10 @@ class Interpreter:
         self._safe_region = frozenset(
             n for n in mission.states
             if self._safe is not None and (n == self._safe or n.startswith(self._safe + ".")))
+        # S27: the composites with 'history:', and what each remembered when it was last left
+        self._history_kinds = {n: s.history for n, s in mission.states.items()
+                               if s.history is not None}
+        self._remembered: dict[str, str] = {}
         self._prepare_faults: list[Fault] = []
         self._forced: tuple[str, str] | None = None  # force_outcome's, until taken
         self._prepare()
@@ -557,7 +562,8 @@ class Interpreter:
             self._outcome = None
         trigger = "interrupt" if e.owner is None else ("event", "outcome", "when", "after")[e.kind]
         owner = e.owner if e.owner is not None else source
-        self._transition(owner, target, e.actions, t, keep=e.name)
+        self._transition(owner, target, e.actions, t, keep=e.name,
+                         history=e.history and not exhausted)
         self._transitions.append(TransitionRecord(
             t, source, self._leaf, trigger, e.name, e.event, outcome, e.recovery, exhausted))
 
@@ -578,18 +584,35 @@ class Interpreter:
 
     # ------------------------------------------------------------------ configuration changes
     def _transition(self, owner: str, target: str, actions: tuple[ir.Action, ...], t: float,
-                    keep: str | None) -> None:
+                    keep: str | None, history: bool = False) -> None:
         states = self._states
         domain = states[owner].parent
         while domain is not None and not target.startswith(domain + "."):
             domain = states[domain].parent
+        if self._history_kinds:
+            self._remember(domain)
         # exit inner → outer, down to (not including) the domain
         for name in reversed(self._active):
             if name == domain:
                 break
             self._exit(name, t, keep)
         self._run_actions(actions, t, owner)  # "do" runs on behalf of the source
-        self._enter_path(domain, target, t)
+        self._enter_path(domain, target, t, history)
+
+    def _remember(self, domain: str | None) -> None:
+        """S27: each composite with history that the transition leaves (those below
+        ``domain``) remembers its active child (shallow) or the innermost active state
+        (deep), as the configuration is before any exit."""
+        active = self._active
+        below = domain is None
+        for i, name in enumerate(active):
+            if not below:
+                below = name == domain
+                continue
+            kind = self._history_kinds.get(name)
+            if kind is not None and i + 1 < len(active):
+                self._remembered[name] = active[-1] if kind is ir.HistoryKind.DEEP \
+                    else active[i + 1]
 
     def _exit(self, name: str, t: float, keep: str | None) -> None:
         running = self._running
@@ -608,7 +631,8 @@ class Interpreter:
         parent = state.parent
         self._set_leaf(parent)
 
-    def _enter_path(self, domain: str | None, target: str, t: float) -> None:
+    def _enter_path(self, domain: str | None, target: str, t: float,
+                    history: bool = False) -> None:
         states = self._states
         path = []
         node: str | None = target
@@ -617,6 +641,15 @@ class Interpreter:
             node = states[node].parent
         path.reverse()
         state = states[target]
+        remembered = self._remembered.get(target) if history else None
+        if remembered is not None:  # S27: down to what the history remembered, then defaults
+            inner = []
+            node = remembered
+            while node is not None and node != target:
+                inner.append(node)
+                node = states[node].parent
+            path.extend(reversed(inner))
+            state = states[remembered]
         while state.kind is ir.StateKind.COMPOSITE and state.initial:
             path.append(state.initial)
             state = states[state.initial]
@@ -845,7 +878,8 @@ class Interpreter:
             hold_s=guard.hold_s if guard is not None else None,
             event=tr.event, outcome=tr.outcome,
             after_s=tr.after_s if tr.after_s is not None else math.inf,
-            actions=tr.actions, recovery=tr.recovery, retry=tr.retry, name=tr.id)
+            actions=tr.actions, recovery=tr.recovery, retry=tr.retry, name=tr.id,
+            history=tr.history)
 
     def _interrupt_entry(self, it: ir.Interrupt) -> tuple[_Entry, frozenset[str]]:
         guard = it.guard
@@ -854,7 +888,7 @@ class Interpreter:
             guard=guard.evaluate if guard is not None else None,
             hold_s=guard.hold_s if guard is not None else None, event=it.event, outcome=None,
             after_s=math.inf, actions=it.actions, recovery=False, retry=None,
-            name=f"interrupt#{it.index}")
+            name=f"interrupt#{it.index}", history=it.history)
         return entry, it.except_states
 
     def _checks_for(self, leaf: str) -> tuple[_Entry, ...]:

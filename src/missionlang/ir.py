@@ -49,6 +49,13 @@ class FinalKind(str, Enum):
     FAILURE = "failure"
 
 
+class HistoryKind(str, Enum):
+    """What a composite state remembers when it is left (``history:``, S27)."""
+
+    SHALLOW = "shallow"  # its active child
+    DEEP = "deep"  # its innermost active state
+
+
 # Outcomes a composite state produces when one of its final children is reached.
 COMPOSITE_DONE = "done"
 COMPOSITE_FAILED = "failed"
@@ -95,6 +102,7 @@ class Transition:
     retry: Retry | None = None
     description: str = ""
     origin: Origin = Origin("", 0, 0)
+    history: bool = False  # 'to: TARGET.history': re-enter what TARGET remembers (S27)
 
     @property
     def id(self) -> str:
@@ -112,6 +120,7 @@ class Interrupt:
     description: str = ""
     origin: Origin = Origin("", 0, 0)
     resume: bool = False  # a pause, not a safety exit: the mission goes on (lint L013)
+    history: bool = False  # 'to: TARGET.history' (S27)
 
 
 @dataclass(frozen=True)
@@ -133,6 +142,7 @@ class State:
     used_file: str | None = None  # the sub-mission file bound with 'use:'
     description: str = ""
     origin: Origin = Origin("", 0, 0)
+    history: HistoryKind | None = None  # a composite's 'history:' (S27)
 
     @property
     def depth(self) -> int:
@@ -200,6 +210,20 @@ class Mission:
             out.append(current)
             current = self.states[current].parent
         return tuple(out)
+
+    def history_leaves(self, name: str) -> tuple[str, ...]:
+        """The states a transition to ``name.history`` can enter, in document order: the
+        default entry (``leaf_of``) and every state the history could have remembered (each
+        child's default entry for shallow history, every non-composite descendant for deep)."""
+        state = self.states[name]
+        out = [self.leaf_of(name)]
+        prefix = name + "."
+        if state.history is HistoryKind.DEEP:
+            out += [n for n, s in self.states.items() if n.startswith(prefix)
+                    and s.kind is not StateKind.COMPOSITE]
+        else:
+            out += [self.leaf_of(c) for c in state.children]
+        return tuple(dict.fromkeys(out))
 
     def leaf_of(self, name: str) -> str:
         """The state actually entered when ``name`` is the target (initial children followed)."""

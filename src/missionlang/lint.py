@@ -102,6 +102,12 @@ class _Model:
             state = self.states[state.initial]
         return state.name
 
+    def entered(self, name: str, history: bool) -> tuple[str, ...]:
+        """The leaves a transition to ``name`` can enter: one, or for ``name.history`` each
+        the history could have remembered (S27; the lint follows all of them, since which one
+        depends on the run)."""
+        return self.m.history_leaves(name) if history else (self.enter(name),)
+
     def handled_outcomes(self, name: str) -> set[str]:
         return {t.outcome for t in self.states[name].transitions
                 if t.trigger is ir.TriggerKind.OUTCOME and t.outcome is not None}
@@ -130,7 +136,8 @@ class _Model:
             if it.except_states.intersection(chain) or it.target in chain:
                 continue
             abort_handled |= it.event == ir.ABORT_EVENT and it.guard is None
-            yield _Edge(self.enter(it.target), f"interrupt {it.index}", None, interrupt=it)
+            for leaf_ in self.entered(it.target, it.history):
+                yield _Edge(leaf_, f"interrupt {it.index}", None, interrupt=it)
         abort_handled |= any(t.event == ir.ABORT_EVENT and t.guard is None
                              for name in chain for t in self.states[name].transitions)
         safe = self.m.safe_state
@@ -143,7 +150,8 @@ class _Model:
                 yield _Edge(self.enter(safe), "abort", None, True)
 
     def _transition_edges(self, t: ir.Transition) -> Iterator[_Edge]:
-        yield _Edge(self.enter(t.target), _trigger_text(t), t)
+        for leaf in self.entered(t.target, t.history):
+            yield _Edge(leaf, _trigger_text(t), t)
         if t.retry is not None:
             yield _Edge(self.enter(t.retry.then), _trigger_text(t) + " (retries used up)", t,
                         give_up=True)
@@ -344,11 +352,14 @@ def _unbounded_recovery(model: _Model, reached: Mapping[str, tuple[str, str] | N
             continue
         if not t.recovery:
             continue
-        target = model.enter(t.target)
-        # It can repeat when its target leads back to a leaf inside its source: the two are
-        # in one strongly connected component of the graph without retry-bounded edges.
-        back = [leaf for leaf in model.leaves if t.source in model.chain(leaf)
-                and component[leaf] == component[target]]
+        # It can repeat when its target (any a history can enter) leads back to a leaf inside
+        # its source: the two are in one strongly connected component of the graph without
+        # retry-bounded edges.
+        for target in model.entered(t.target, t.history):
+            back = [leaf for leaf in model.leaves if t.source in model.chain(leaf)
+                    and component[leaf] == component[target]]
+            if back:
+                break
         if not back:
             continue
         ahead = model.reach(target, explicit_only=True, skip=bounded)
@@ -504,7 +515,9 @@ def _feasible(model: _Model, leaf: str, known: Mapping[str, float | bool],
     from missionlang.guard_facts import guard_truth
 
     out = []
-    sure: set[tuple[str, str | None]] = set()  # (kind, outcome/event) an earlier edge takes
+    # (kind, outcome/event) an earlier transition takes for sure, and that transition (the
+    # edges of one transition to a history are alternatives, not rivals: S27)
+    sure: dict[tuple[str, str | None], ir.Transition] = {}
     for e in model.edges[leaf]:
         t = e.transition
         if t is None or e.give_up:
@@ -513,13 +526,14 @@ def _feasible(model: _Model, leaf: str, known: Mapping[str, float | bool],
             out.append(e)
             continue
         key = (t.trigger.value, t.outcome if t.outcome is not None else t.event)
-        if key in sure and t.trigger in (ir.TriggerKind.OUTCOME, ir.TriggerKind.EVENT):
+        if sure.get(key, t) is not t and \
+                t.trigger in (ir.TriggerKind.OUTCOME, ir.TriggerKind.EVENT):
             continue
         truth = guard_truth(t.guard, known, params)
         if truth is False:
             continue
         if truth is True:
-            sure.add(key)
+            sure.setdefault(key, t)
         out.append(e)
     return out
 

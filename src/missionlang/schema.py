@@ -453,10 +453,15 @@ def _state_shape_problem(error: Any, instance: object, path: tuple[Any, ...],
                                      f"state '{name}' cannot have both '{a}' and '{b}'", key=True,
                                      hint="a state runs one behavior, or holds child states, "
                                      "or binds a sub-mission with 'use'")
-    if "with" in keys:
+    if "with" in keys and not keys & {"behavior", "use"}:
         return source.diagnostic((*path, "with"), "ML205",
                                  f"state '{name}' has 'with' but no 'behavior' or 'use'",
                                  key=True)
+    if "history" in keys and not keys & {"states", "use"}:
+        return source.diagnostic((*path, "history"), "ML205",
+                                 f"state '{name}' has 'history' but no child states", key=True,
+                                 hint="history: belongs on a composite state (states: or use:), "
+                                 "which remembers where it was left")
     return source.diagnostic(path, "ML200", error.message)
 
 
