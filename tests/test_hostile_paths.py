@@ -57,6 +57,30 @@ def test_a_symlink_loop_is_named(tmp_path: Path, command: str) -> None:
     assert done.returncode == 1 and "loop of symbolic links" in done.stderr, done
 
 
+@pytest.mark.parametrize("args", [["validate"], ["lint"], ["graph"], ["run"], ["test"],
+                                  ["campaign"], ["campaign", "HOVER", "--world"],
+                                  ["graph", "HOVER", "--run"]])
+def test_a_name_too_long_for_the_file_system_is_bad_input(tmp_path: Path,
+                                                          args: list[str]) -> None:
+    """A 5000-character name (ENAMETOOLONG; a larger fuzz campaign found one in a scenario's
+    'mission:') is refused with exit 1, as any path that cannot be read."""
+    long = "a" * 5000 + ".yaml"
+    hover = str(REPO / "missions" / "hover_land.yaml")
+    done = _cli(tmp_path, *[hover if a == "HOVER" else a for a in args], long)
+    assert done.returncode == 1, done
+    assert "internal error" not in done.stderr and "Traceback" not in done.stderr + done.stdout
+
+
+def test_a_scenario_whose_mission_name_is_too_long_is_located(tmp_path: Path) -> None:
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text("scenario: 1\nname: s\nmission: " + "a" * 5000 + ".yaml\n"
+                        "expect:\n  - {final: success}\n", encoding="utf-8")
+    done = _cli(tmp_path, "validate", str(scenario))
+    assert done.returncode == 1, done
+    out = done.stdout + done.stderr
+    assert "s.yaml:3:10: ML307: mission 'aaaa" in out and "cannot be read" in out
+
+
 def test_the_checks(tmp_path: Path) -> None:
     assert path_problem(REPO / "missions" / "hover_land.yaml") is None
     assert "NUL byte" in (path_problem("a\x00b.yaml") or "")

@@ -74,6 +74,7 @@ from missionlang.diagnostics import MissionError, suggestion_hint
 from missionlang.estimation.contact_force import ContactForceEstimator
 from missionlang.estimation.thrust_gain import ThrustGainEstimator
 from missionlang.faults import FAULT_KINDS, Fault
+from missionlang.loader import path_problem
 from missionlang.resources import worlds_dir
 from missionlang.signals import STANDARD_SIGNALS, SignalCatalogue
 from missionlang.sim._body_access import space_stepper
@@ -293,8 +294,11 @@ class SimAdapter(Adapter):
                                f"camera modes: {', '.join(CAMERA_MODES)}")
         self.camera_mode = camera_mode
         path = self.world if self.world is not None else DEFAULT_WORLD
-        if not path.is_file():
-            raise AdapterError(f"sim: no such world file: {path}",
+        problem = path_problem(path)
+        if problem is not None:
+            said = f"no such world file: {path}" if problem.startswith("no such file") \
+                else f"the world file: {problem}"
+            raise AdapterError(f"sim: {said}",
                                "pass a world file with --world (see missions/worlds/)")
         try:
             self.world_model = load_world(path, self.seed)

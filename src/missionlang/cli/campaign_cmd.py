@@ -118,9 +118,12 @@ def _check_json(path: Path) -> None:
 def _compile(path: Path, overrides: dict[str, str], option: str) -> ir.Mission:
     from missionlang.compiler import compile_file
     from missionlang.diagnostics import Severity, render_text
+    from missionlang.loader import path_problem
 
-    if not path.is_file():
-        raise _Bad(f"no such mission file: {path}" + (f" ({option})" if option else ""),
+    if (problem := path_problem(path)) is not None:
+        said = f"no such mission file: {path}" if problem.startswith("no such file") \
+            else f"the mission: {problem}"
+        raise _Bad(said + (f" ({option})" if option else ""),
                    "give the path of a mission .yaml, e.g. missions/hover_land.yaml")
     result = compile_file(path, overrides=overrides)
     errors = [d for d in result.diagnostics if d.severity is Severity.ERROR]
@@ -237,8 +240,11 @@ def _campaign(mission_path: Path, trials_text: str, seed_text: str, workers_text
     workers = _int(workers_text, "--workers", minimum=1)
     overrides = _sets(set_items)
     until_s = _until(until_text)
-    if world is not None and not world.is_file():
-        raise _Bad(f"--world: no such file: {world}", "see missions/worlds/")
+    from missionlang.loader import path_problem
+
+    if world is not None and (problem := path_problem(world)) is not None:
+        said = f"no such file: {world}" if problem.startswith("no such file") else problem
+        raise _Bad(f"--world: {said}", "see missions/worlds/")
     default = MetricConfig()
     config = MetricConfig(pick_start=states["pick_start"] or default.pick_start,
                           pick_done=states["pick_done"] or default.pick_done,

@@ -70,10 +70,13 @@ def register(app: typer.Typer) -> None:
         overrides = parse_sets(sets or [])
         if fmt is None:
             fmt = SUFFIX_FORMATS.get(output.suffix.lower(), Format.dot) if output else Format.dot
-        if not mission_path.is_file():
-            raise _fail(f"no such file: {mission_path}")
-        if run is not None and not run.is_file():
-            raise _fail(f"no such run log: {run}")
+        from missionlang.loader import path_problem
+
+        if (problem := path_problem(mission_path)) is not None:
+            raise _fail(problem)
+        if run is not None and (problem := path_problem(run)) is not None:
+            missing = problem.startswith("no such file")
+            raise _fail(f"no such run log: {run}" if missing else f"the run log: {problem}")
         if output is not None and output != STDOUT and not output.parent.is_dir():
             raise _fail(f"no such folder: {output.parent} (for -o {output})")
 

@@ -11,7 +11,7 @@ from missionlang import ir
 from missionlang.compiler import compile_file, display_path
 from missionlang.diagnostics import Diagnostic, suggestion_hint
 from missionlang.faults import FAULT_KINDS, Fault, fault_problems
-from missionlang.loader import SourceMap, load_file
+from missionlang.loader import SourceMap, load_file, path_problem
 from missionlang.scenario.model import Expectation, Scenario, Step, TimeRef
 from missionlang.schema import load_schema, validate_against
 from missionlang.signals import STANDARD_SIGNALS
@@ -54,10 +54,13 @@ def load_scenario(path: str | Path) -> tuple[Scenario | None, list[Diagnostic]]:
         return None, problems
     assert isinstance(data, dict)
     mission_path = (p.parent / data["mission"]).resolve()
-    if not mission_path.is_file():
-        return None, [source.diagnostic(("mission",), "ML307", f"mission '{data['mission']}' "
-                                        "does not exist", hint="the path is relative to the "
-                                        "scenario file")]
+    problem = path_problem(mission_path)
+    if problem is not None:
+        said = "does not exist" if problem.startswith("no such file") else f"cannot be read " \
+            f"({problem[:200]})"
+        return None, [source.diagnostic(("mission",), "ML307", f"mission "
+                                        f"'{str(data['mission'])[:200]}' {said}",
+                                        hint="the path is relative to the scenario file")]
     overrides = {k: _override_text(v) for k, v in (data.get("params") or {}).items()}
     compiled = compile_file(mission_path, overrides=overrides,
                             display=display_path(mission_path))
@@ -75,7 +78,7 @@ def load_scenario(path: str | Path) -> tuple[Scenario | None, list[Diagnostic]]:
     world = None
     if "world" in data:
         world = (p.parent / data["world"]).resolve()
-        if not world.is_file():
+        if path_problem(world) is not None:
             checker.problems.append(source.diagnostic(("world",), "ML307", f"world file "
                                                       f"'{data['world']}' does not exist"))
     if checker.problems:
