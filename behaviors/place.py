@@ -44,6 +44,7 @@ from missionlang_behaviors._manipulation import (
     MarkerTrack,
     ServoGoal,
     arm_params,
+    end_effector,
     lost_after_param,
     marker_id_of,
     marker_param,
@@ -66,6 +67,10 @@ class Place(Behavior):
         "pad_x": quantity_param("m", "Where the end effector goes relative to the slot's "
                                 "marker, forward (what 'align' holds it to)", default=0.04,
                                 minimum=-1.0, maximum=1.0),
+        "pad_tolerance": quantity_param(
+            "m", "With 'align', how far (horizontally) the end effector may be from its point "
+            "pad_x ahead of the marker at the release", default=0.02, exclusive_minimum=0.0,
+            maximum=0.5),
         "settle": quantity_param("s", "How long to hold after the release before 'placed'",
                                  default=0.3, minimum=0.0, maximum=30.0),
         "lost_after": lost_after_param(1.5),
@@ -129,10 +134,24 @@ class Place(Behavior):
         elif not holding:
             pass  # the switch is open: no release until it closes again or counts as dropped
         elif servo.reached(t, signals, float(p["tolerance"]), float(p["velocity_tolerance"]),
-                           float(p["dwell"])):
+                           float(p["dwell"])) and self._pad_on_point(signals):
             self._released_s = t
             servo.track.frozen = True  # the package leaving the pad must not move the goal
             commands["gripper"] = "release"
             if float(p["settle"]) == 0.0:
                 status = "placed"
         return StepResult(status, commands, servo.flight.estimates())
+
+    def _pad_on_point(self, signals: Mapping[str, Any]) -> bool:
+        """With ``align``: the end effector (joints, pitch, pose) is within ``pad_tolerance``
+        of its point ``pad_x`` ahead of the slot's marker. The vehicle's own tolerance is not
+        enough: under a lasting tail wind it held its goal while the pad, tilted with it,
+        was 2.6 cm behind, and the package released there tipped off the board's back edge
+        while the run reported done (fault matrix, seed 2)."""
+        p = self._params
+        frame = self._servo.track.frame if self._servo.track is not None else None
+        if not p["align"] or frame is None:
+            return True
+        target = frame.apply(float(p["pad_x"]), 0.0, 0.0)[0]
+        x, _ = end_effector(signals, self._arm.link1_m, self._arm.link2_m, self._arm.mount_m)
+        return abs(x - target) <= float(p["pad_tolerance"])

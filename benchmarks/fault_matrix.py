@@ -1,14 +1,15 @@
 """Fault matrix: every fault kind injected into every state a nominal run enters; which end safe.
 
     python benchmarks/fault_matrix.py [MISSION ...] [--workers 2] [--json FILE] [--kinds K,K]
+                                      [--seed N] [--offset SECONDS]
 
 For each mission (default: missions/pick_place.yaml and missions/sensor_place.yaml) a nominal
-run on the sim (seed 0) gives the leaf states it enters and when. Each cell injects one fault
-kind 0.2 s after the state's first entry (the same seed: the run is the nominal one until
-then), in two variants where the kind has a duration: ``short`` (1 s) and ``lasting`` (to the
-end of the run; a pilot's takeover lasts 10 s, after which the pilot hands back). The
-arguments: every marker lost, a 5 N push away from the wall (-x), a 3 m/s gust (+x), the
-battery down to 20 %.
+run on the sim (seed 0, or ``--seed``) gives the leaf states it enters and when. Each cell
+injects one fault kind 0.2 s (``--offset``) after the state's first entry (the same seed: the
+run is the nominal one until then), in two variants where the kind has a duration:
+``short`` (1 s) and ``lasting`` (to the end of the run; a pilot's takeover lasts 10 s, after
+which the pilot hands back). The arguments: every marker lost, a 5 N push away from the wall
+(-x), a 3 m/s gust (+x), the battery down to 20 %.
 
 A cell is **unsafe** when the run (its last resort included, docs/semantics.md S24):
   CRASH  tilted past 45 degrees, or touched the ground faster than 1 m/s;
@@ -60,6 +61,7 @@ class Cell:
     variant: str  # short | lasting | once
     at_s: float
     until_s: float | None
+    seed: int = 0
 
 
 def _compile(path: str) -> Any:
@@ -71,20 +73,20 @@ def _compile(path: str) -> Any:
     return result.mission
 
 
-def _adapter(mission: Any) -> Any:
+def _adapter(mission: Any, seed: int = 0) -> Any:
     from missionlang.adapters.sim import SimAdapter
 
     world = Path(mission.world) if mission.world else None
-    return SimAdapter(seed=0, world=world, rate_hz=mission.rate_hz,
+    return SimAdapter(seed=seed, world=world, rate_hz=mission.rate_hz,
                       events=list(mission.events))
 
 
-def nominal_entries(path: str) -> list[tuple[str, float]]:
+def nominal_entries(path: str, seed: int = 0) -> list[tuple[str, float]]:
     """The leaf states a nominal run enters (first entry, in order), final states left out."""
     from missionlang.runner import run_mission
 
     mission = _compile(path)
-    summary = run_mission(mission, _adapter(mission), until_s=UNTIL_S, telemetry_hz=0.0)
+    summary = run_mission(mission, _adapter(mission, seed), until_s=UNTIL_S, telemetry_hz=0.0)
     seen: dict[str, float] = {}
     initial = summary.transitions[0]["from"] if summary.transitions else mission.initial
     seen[initial] = 0.0
@@ -94,26 +96,27 @@ def nominal_entries(path: str) -> list[tuple[str, float]]:
     return [(s, t) for s, t in seen.items() if s not in finals]
 
 
-def cells_of(path: str, kinds: Sequence[str]) -> list[Cell]:
+def cells_of(path: str, kinds: Sequence[str], seed: int = 0,
+             offset_s: float = OFFSET_S) -> list[Cell]:
     from missionlang.faults import FAULT_KINDS
 
     out = []
-    for state, entered in nominal_entries(path):
-        at = round(entered + OFFSET_S, 6)
+    for state, entered in nominal_entries(path, seed):
+        at = round(entered + offset_s, 6)
         for kind in kinds:
             window = FAULT_KINDS[kind].window
             if window == "none":
-                out.append(Cell(path, state, kind, "once", at, None))
+                out.append(Cell(path, state, kind, "once", at, None, seed))
                 continue
             lasting = at + PILOT_S if kind == "pilot_takeover" else UNTIL_S + 60.0
-            out.append(Cell(path, state, kind, "short", at, at + SHORT_S))
-            out.append(Cell(path, state, kind, "lasting", at, lasting))
+            out.append(Cell(path, state, kind, "short", at, at + SHORT_S, seed))
+            out.append(Cell(path, state, kind, "lasting", at, lasting, seed))
     return out
 
 
 def run_cell(cell: Cell) -> dict[str, Any]:
     """One faulted run and its verdict (never raises)."""
-    from missionlang.campaign.metrics import truth_agrees
+    from missionlang.adapters.base import truth_agrees, truth_for
     from missionlang.faults import Fault
     from missionlang.runner import run_mission
 
@@ -122,7 +125,7 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     started = time.perf_counter()
     try:
         mission = _compile(cell.mission)
-        adapter = _adapter(mission)
+        adapter = _adapter(mission, cell.seed)
         adapter.schedule_faults([Fault(cell.kind, cell.at_s, cell.until_s,
                                        dict(ARGS.get(cell.kind, {})))])
         worst = {"tilt": 0.0, "impact": 0.0}
@@ -142,7 +145,8 @@ def run_cell(cell: Cell) -> dict[str, Any]:
 
         summary = run_mission(mission, adapter, until_s=UNTIL_S, telemetry_hz=0.0,
                               on_tick=on_tick)
-        truth = adapter.task_truth()
+        truth = truth_for({s.behavior for s in mission.states.values() if s.behavior},
+                          adapter.task_truth())
         lr = summary.last_resort
         verdict = "ok" if summary.outcome.value == "success" else "fail"
         if worst["tilt"] > MAX_TILT_RAD or worst["impact"] > MAX_TOUCHDOWN_M_S:
@@ -192,6 +196,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--kinds", default=",".join(FAULT_KINDS))
     parser.add_argument("--json", dest="json_file")
+    parser.add_argument("--seed", type=int, default=0, help="the sim's seed (default 0)")
+    parser.add_argument("--offset", type=float, default=OFFSET_S,
+                        help="seconds after a state's first entry to inject (default 0.2)")
     args = parser.parse_args()
     kinds = [k for k in args.kinds.split(",") if k]
     unknown = [k for k in kinds if k not in FAULT_KINDS]
@@ -199,9 +206,10 @@ def main() -> None:
         raise SystemExit(f"unknown fault kinds: {', '.join(unknown)}")
     started = time.perf_counter()
     out: dict[str, Any] = {"missions": {}, "python": platform.python_version(),
-                           "machine": platform.machine(), "workers": args.workers}
+                           "machine": platform.machine(), "workers": args.workers,
+                           "seed": args.seed, "offset_s": args.offset}
     for path in args.missions:
-        cells = cells_of(path, kinds)
+        cells = cells_of(path, kinds, args.seed, args.offset)
         with ProcessPoolExecutor(max_workers=args.workers) as pool:
             records = list(pool.map(run_cell, cells, chunksize=4))
         counts = Counter(r["verdict"] for r in records)

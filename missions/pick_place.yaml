@@ -57,10 +57,10 @@ params:
 events:
   takeoff:
     description: Take off (when not autonomous).
-    ignore: [launch, hovering, refolding_arm, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control]
+    ignore: [launch, hovering, clearing_for_refold, refolding_arm, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control]
   pick:
     description: Start picking (when not autonomous).
-    ignore: [landed, launch, refolding_arm, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control]
+    ignore: [landed, launch, clearing_for_refold, refolding_arm, waiting_for_pick, searching, pre_pick, pick, reset_visual_servoing, reaching_post_pick_waypoint, pre_place, place, reaching_post_place_waypoint, returning, going_home, giving_up, low_battery_home, touchdown, emergency_touchdown, manual_control]
   land:
     description: Stop and land - fly back over the take-off point and land, the run unfinished.
     ignore: [landed, going_home, giving_up, touchdown, emergency_touchdown, manual_control]
@@ -147,6 +147,13 @@ states:
       - outcome: done
         to: hovering
       - outcome: failed
+        when: pose.z > 0.5 m
+        to: giving_up
+        description: >
+          The climb failed in the air (a push diverged it): fly back over the pad and land
+          there, not where the push left it (next to the table, whose edge caught the
+          landing: fault matrix, seed 1).
+      - outcome: failed
         to: touchdown
   hovering:
     description: Hold position with the arm in its pick pose; go on picking when the arm is powered (or on 'pick').
@@ -160,10 +167,10 @@ states:
       # down, with the elbow the wrong way (fault matrix: a package released 35 deg askew fell
       # off the top board). Fold it in joint space first, then take the pose again.
       - when: arm.powered and arm.joint2 > 0.1 rad for 300 ms
-        to: refolding_arm
+        to: clearing_for_refold
         recovery: true
         retry: {max: 3, then: giving_up}
-        description: The arm came back from a power loss bent the wrong way; fold it first.
+        description: The arm came back from a power loss bent the wrong way; fold it first, clear of the table and the shelf.
       - when: $autonomous and arm.powered and gripper.engaged for 1 s
         to: pre_place
         description: Still holding a package (after a fault), so place it first.
@@ -175,7 +182,26 @@ states:
       - outcome: diverged
         to: touchdown
       - after: 2 min
-        to: touchdown
+        to: giving_up
+        description: >
+          Two minutes without going on (the arm's power not back): fly back over the pad
+          and land there, not onto the table or the shelf below (fault matrix, seed 1: a
+          landing over the table with a limp arm turned over).
+  clearing_for_refold:
+    description: >
+      Up to 1.7 m where the vehicle is, then across to the pad's x at that height: the sagged
+      arm hangs 55 cm below the shoulder, and a fold sweeps it forward, so it is folded in the
+      open, not next to the table (the sweep caught the table's edge and threw the vehicle
+      into the shelf: fault matrix, seed 1).
+    behavior: waypoints
+    with: {points: [{z: 1.7 m}, {x: $home_x, z: 1.7 m}]}
+    transitions:
+      - outcome: reached
+        to: refolding_arm
+      - outcome: diverged
+        to: giving_up
+      - after: 40 s
+        to: giving_up
   refolding_arm:
     description: Fold the arm in joint space (back onto its elbow-up branch), then hover again.
     behavior: arm

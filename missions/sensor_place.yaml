@@ -54,6 +54,19 @@ variables:
 initial: landed
 safe_state: emergency_exit
 interrupts:
+  - when: not autopilot.sdk_mode and var.at_wall
+    to: manual_control
+    except: [landed, manual_control, touchdown, done, aborted, landed_without_sensor]
+    resume: true
+    do:
+      - release
+      - log: the pilot took over at the wall, letting go of the sensor
+    description: >
+      The pilot's switch at the wall: let go of the sensor at once, so the pilot flies a free
+      vehicle and not one tied to a sensor stuck on the wall (fault matrix, seed 2: a 10 s
+      take-over during the adhesion check, the gripper still holding the stuck sensor, pulled
+      the vehicle over into the wall under the pilot). The sensor stays on the wall if it
+      stuck; the hand-back then backs away and flies home, as below.
   - when: not autopilot.sdk_mode
     to: manual_control
     except: [landed, manual_control, touchdown, done, aborted, landed_without_sensor]

@@ -202,7 +202,7 @@ def test_coverage_reports_recovery_edges_first(tmp_path: Path) -> None:
     out = result.output
     assert "coverage of pick_place (missions/pick_place.yaml): recovery edges 18/18" in out
     assert "coverage of preflight (missions/preflight.yaml): recovery edges 2/2" in out
-    assert "coverage of sensor_place (missions/sensor_place.yaml): recovery edges 10/10" in out
+    assert "coverage of sensor_place (missions/sensor_place.yaml): recovery edges 11/11" in out
     # One scenario alone leaves edges untaken: recovery edges first, the untaken ones first.
     one = CliRunner().invoke(app, ["test", str(repo_scenarios / "pick_place_marker_lost.yaml"),
                                    "--coverage"])

@@ -261,3 +261,52 @@ def test_version_1_files_keep_their_meaning() -> None:
     # the format-2 keys are additions, so a version-1 file may use them too.
     texts = [p.read_text() for p in sorted((REPO / "scenarios").glob("*.yaml"))]
     assert any("scenario: 1" in t for t in texts)
+
+
+def test_a_success_the_world_contradicts_never_passes() -> None:
+    """'final: success' fails a run whose reported success the adapter's ground truth
+    contradicts (a false success), and 'task:' checks the ground truth itself."""
+    from missionlang.scenario.judge import judge
+    from missionlang.scenario.model import Expectation, ScenarioResult
+    from missionlang.scenario.run import Record
+
+    def result(truth: dict[str, object]) -> ScenarioResult:
+        return ScenarioResult("t", "t.yaml", True, outcome="success", final_state="done",
+                              truth=truth)
+
+    success = Expectation("final", line=3, final="success")
+    done, not_done = Expectation("task", 4, task="done"), Expectation("task", 5, task="not_done")
+    record = Record()
+    short = result({"packages": 3, "packages_on_slots": 2})
+    problem = judge(success, 0, record, short, ("done",))
+    assert problem is not None and "2 of 3 packages on their slots (a false success)" in problem
+    assert "2 of 3" in (judge(done, 1, record, short, ("done",)) or "")
+    assert judge(not_done, 2, record, short, ("done",)) is None
+    full = result({"packages": 3, "packages_on_slots": 3})
+    assert judge(success, 0, record, full, ("done",)) is None
+    assert judge(done, 1, record, full, ("done",)) is None
+    nothing = result({})  # the replay adapter, or a mission with no task: final as before
+    assert judge(success, 0, record, nothing, ("done",)) is None
+    assert "no ground truth" in (judge(done, 1, record, nothing, ("done",)) or "")
+
+
+def test_the_ground_truth_judges_only_the_missions_task(tmp_path: Path) -> None:
+    """preflight in the shelf world places nothing: the packages on the table are not its
+    task, so its success stands, and 'task:' says that no ground truth judges it."""
+    failures = run(tmp_path, """
+    timeline:
+      - {at: {entered: waiting_for_go, plus: 1 s}, event: go}
+    expect:
+      - {final: success}
+      - {task: done}
+    """)
+    assert len(failures) == 1 and "no ground truth judges this mission's task" in failures[0]
+
+
+def test_a_task_expectation_is_checked_by_the_schema(tmp_path: Path) -> None:
+    found = problems_of(tmp_path, """
+    expect:
+      - {task: finished}
+    """)
+    assert found and found[0][0].startswith("ML2") and "finished" in found[0][3]
+

@@ -14,7 +14,8 @@ from missionlang.compiler import compile_file
 
 REPO = Path(__file__).resolve().parent.parent
 
-# Says success at once: nothing picked, nothing placed.
+# Says success at once: nothing pressed. It has a press state (never entered), so the sensor
+# is its task and the ground truth judges it (a mission that presses nothing is not).
 LIAR = """missionlang: 1
 name: liar
 rate: 50 Hz
@@ -23,6 +24,11 @@ world: {world}
 initial: done
 states:
   done: {{final: success}}
+  pressing:
+    behavior: press
+    transitions:
+      - outcome: contact
+        to: done
 """
 
 
@@ -72,3 +78,24 @@ def test_a_lying_mission_in_a_campaign(tmp_path: Path) -> None:
     assert record["metrics"]["false_success"] is True
     assert record["metrics"]["end_to_end"] is False
     assert summarize([record])["false_successes"] == 1
+
+
+def test_the_truth_judges_only_the_missions_own_task() -> None:
+    """A mission that places nothing is not judged by the packages of its world (a hover_land
+    campaign in the shelf world counted every success as false before), one that presses no
+    sensor not by the wall."""
+    from missionlang.adapters.base import truth_for
+
+    world = {"packages": 3, "packages_on_slots": 0, "sensor_on_wall": False}
+    assert truth_for({"takeoff", "hover", "land"}, world) == {}
+    assert truth_for({"place", "goto"}, world) == {"packages": 3, "packages_on_slots": 0}
+    assert truth_for({"press"}, world) == {"sensor_on_wall": False}
+
+
+def test_a_hover_campaign_in_the_shelf_world_succeeds_end_to_end() -> None:
+    from missionlang.campaign.trials import make_specs, run_trial
+
+    spec = make_specs(REPO / "missions" / "hover_land.yaml", trials=1, seed=0)[0]
+    record = run_trial(spec)
+    assert record["outcome"] == "success"
+    assert record["metrics"]["end_to_end"] is True and record["metrics"]["truth"] == {}

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import Any, ClassVar
@@ -36,7 +36,8 @@ from missionlang.faults import Fault, fault_problems
 from missionlang.signals import SignalCatalogue
 
 __all__ = ["COMMAND_RANGES", "INTERPRETER_SIGNALS", "Adapter", "AdapterError",
-           "CommandRejected", "check_adapter_class", "range_problem"]
+           "CommandRejected", "check_adapter_class", "range_problem", "truth_agrees",
+           "truth_for", "truth_text"]
 
 # Signals the runtime itself sets every tick — the interpreter's clock (t, state.time_s) and
 # the runner's health monitor (<sensor>.healthy, S25); an adapter never publishes them.
@@ -234,3 +235,43 @@ def check_adapter_class(obj: Any) -> str | None:
     if not obj.name or not obj.name.isidentifier():
         return "its 'name' must be a non-empty identifier"
     return None
+
+
+def truth_agrees(truth: Mapping[str, Any] | None) -> bool:
+    """Whether the platform's ground truth (``Adapter.task_truth``) confirms the task done:
+    every package on its slot, the sensor on the wall; True when it knows nothing."""
+    if not truth:
+        return True
+    if "packages_on_slots" in truth and truth["packages_on_slots"] < truth.get("packages", 0):
+        return False
+    return truth.get("sensor_on_wall", True) is True
+
+
+def truth_text(truth: Mapping[str, Any]) -> str:
+    """The ground truth in words: ``2 of 3 packages on their slots``, ``the sensor not on the
+    wall``."""
+    parts = []
+    if "packages_on_slots" in truth:
+        parts.append(f"{truth['packages_on_slots']} of {truth.get('packages', 0)} packages on "
+                     "their slots")
+    if "sensor_on_wall" in truth:
+        parts.append("the sensor on the wall" if truth["sensor_on_wall"] is True
+                     else "the sensor not on the wall")
+    return ", ".join(parts) or "nothing known"
+
+
+#: The behaviors whose work a platform's ground truth judges: placing packages on their slots,
+#: pressing the sensor onto the wall.
+_TRUTH_OF_BEHAVIOR: Mapping[str, tuple[str, ...]] = {
+    "place": ("packages", "packages_on_slots"),
+    "press": ("sensor_on_wall",),
+}
+
+
+def truth_for(behaviors: Iterable[str], truth: Mapping[str, Any]) -> dict[str, Any]:
+    """The part of the ground truth that judges a mission running ``behaviors``: the
+    packages only for a mission that places them, the sensor only for one that presses it
+    (a hover in the shelf world has nothing to do with the packages on the table)."""
+    keys = {k for b in behaviors for k in _TRUTH_OF_BEHAVIOR.get(b, ())}
+    return {k: v for k, v in truth.items() if k in keys}
+

@@ -50,6 +50,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from missionlang.adapters.base import truth_agrees
+
 __all__ = [
     "ERROR_SIGNALS",
     "FLIGHT_BEHAVIORS",
@@ -303,16 +305,6 @@ def tracking_errors(samples: Iterable[Sample], flying_states: Iterable[str] | No
     return Tracking(source=source, ticks=len(flying), x_m=mean("x"), z_m=mean("z"),
                     yaw_rad=mean("yaw"), velocity_m_s=mean("velocity"), norm_m=mean("norm"),
                     counts=dict(counts))
-
-
-def truth_agrees(truth: Mapping[str, Any] | None) -> bool:
-    """Whether the platform's ground truth (``Adapter.task_truth``) confirms the task done:
-    every package on its slot, the sensor on the wall; True when it knows nothing."""
-    if not truth:
-        return True
-    if "packages_on_slots" in truth and truth["packages_on_slots"] < truth.get("packages", 0):
-        return False
-    return truth.get("sensor_on_wall", True) is True
 
 
 def trial_metrics(transitions: Sequence[Mapping[str, Any]], samples: Iterable[Sample], *,

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
+from missionlang.adapters.base import truth_for
 from missionlang.campaign.metrics import SAMPLED_SIGNALS, MetricConfig, Sample, trial_metrics
 
 if TYPE_CHECKING:
@@ -103,6 +104,17 @@ def make_specs(mission: str | Path, *, trials: int, seed: int,
 def is_pick_mission(mission: ir.Mission, config: MetricConfig) -> bool:
     """Whether the mission has a ``pick_start`` state (then its world's packages count)."""
     return any(config.pick_start in name.split(".") for name in mission.states)
+
+
+def _truth(mission: ir.Mission, adapter: Any, picks: bool) -> dict[str, Any]:
+    """The ground truth that judges the mission's task: its behaviors' (truth_for), and the
+    packages whenever the campaign counts it as a pick mission (by its states' names)."""
+    truth = adapter.task_truth()
+    out = truth_for({s.behavior for s in mission.states.values() if s.behavior is not None},
+                    truth)
+    if picks:
+        out.update({k: truth[k] for k in ("packages", "packages_on_slots") if k in truth})
+    return out
 
 
 def flying_states(mission: ir.Mission, config: MetricConfig) -> frozenset[str]:
@@ -187,7 +199,7 @@ def _trial(spec: TrialSpec) -> dict[str, Any]:
                           telemetry_hz=0.0, on_tick=on_tick)
     metrics = trial_metrics(summary.transitions, samples, outcome=summary.outcome.value,
                             config=config, packages=packages, flying_states=flying,
-                            truth=adapter.task_truth())
+                            truth=_truth(mission, adapter, packages is not None))
     return {"outcome": summary.outcome.value, "final_state": summary.final_state,
             "reason": summary.reason, "sim_time_s": summary.sim_time_s,
             "ticks": summary.ticks, "faults": len(summary.faults), "error": None,

@@ -7,6 +7,7 @@ import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
+from missionlang.adapters.base import truth_agrees, truth_text
 from missionlang.scenario.model import Expectation, ScenarioResult, TimeRef
 
 if TYPE_CHECKING:
@@ -139,6 +140,22 @@ def _final(e: Expectation, i: int, record: Record, run: ScenarioResult,
     if run.outcome != e.final:
         return f"it ended in {run.outcome} (state '{run.final_state}', t = " \
             f"{run.sim_time_s:g} s)"
+    if e.final == "success" and not truth_agrees(run.truth):
+        # A success the world does not confirm is not one (a false success): the runner
+        # never passes it, whether or not the scenario asks for the ground truth.
+        return f"it reported success in '{run.final_state}', but the world's ground truth " \
+            f"disagrees: {truth_text(run.truth)} (a false success)"
+    return None
+
+
+def _task(e: Expectation, i: int, record: Record, run: ScenarioResult,
+          final_active: Sequence[str], lo: float, hi: float) -> str | None:
+    if not run.truth:
+        return "no ground truth judges this mission's task (the sim and the kinematic " \
+            "double judge packages placed by 'place' and a sensor pressed by 'press')"
+    done = truth_agrees(run.truth)
+    if done != (e.task == "done"):
+        return f"the world has {truth_text(run.truth)}"
     return None
 
 
@@ -226,6 +243,6 @@ def _signal(e: Expectation, i: int, record: Record, run: ScenarioResult,
 
 _JUDGES = {
     "entered": _entered, "never": _entered, "sequence": _sequence, "active": _active,
-    "running": _running, "final": _final, "final_state": _final_state,
+    "running": _running, "final": _final, "final_state": _final_state, "task": _task,
     "unhandled": _unhandled, "fault": _fault, "command": _command, "signal": _signal,
 }

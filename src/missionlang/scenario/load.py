@@ -31,6 +31,7 @@ _EXPECT_KEYS: dict[str, frozenset[str]] = {
     "running": frozenset({"at"}),
     "final": frozenset(),
     "final_state": frozenset(),
+    "task": frozenset(),
     "signal": frozenset({"min", "max", "within"}),
     "unhandled": frozenset({"never", "count", "within"}),
     "fault": frozenset({"in", "matching", "never", "count", "within"}),
@@ -366,6 +367,8 @@ class _Checker:
         if kind == "final_state":
             state = self.state(data["final_state"], (*path, "final_state"))
             return Expectation("final_state", state=state, **common)
+        if kind == "task":
+            return Expectation("task", task=data["task"], **common)
         if kind == "unhandled":
             event = data["unhandled"]
             if event is False:

@@ -53,7 +53,7 @@ class Step:
 @dataclass(frozen=True)
 class Expectation:
     """One expectation. ``kind``: entered, never, final, final_state, signal, sequence,
-    active, running, unhandled, fault, command."""
+    active, running, unhandled, fault, command, task."""
 
     kind: str
     line: int
@@ -64,6 +64,7 @@ class Expectation:
     at: TimeRef | None = None  # with active, running
     window: tuple[TimeRef, TimeRef] | None = None
     final: str | None = None
+    task: str | None = None  # done | not_done: the world's ground truth at the end
     running: bool = True
     signal: str | None = None
     minimum: float | None = None
@@ -111,6 +112,9 @@ class Expectation:
             return f"the mission ends in {self.final}"
         if k == "final_state":
             return f"the mission ends in state '{self.state}'"
+        if k == "task":
+            return "the world's ground truth has the task " + \
+                ("done" if self.task == "done" else "not done")
         if k == "unhandled":
             what = f"event '{self.event}'" if self.event else "an event"
             times = self._times() or " at least once"
@@ -162,3 +166,4 @@ class ScenarioResult:
     expectations: int = 0
     fired: list[str] = field(default_factory=list)  # transition ids, for coverage
     notes: list[str] = field(default_factory=list)  # not failures: steps past the end
+    truth: Mapping[str, Any] = field(default_factory=dict)  # Adapter.task_truth at the end

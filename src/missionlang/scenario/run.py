@@ -8,6 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from missionlang.adapters.base import truth_for
 from missionlang.estimation.health import HealthMonitor
 from missionlang.interpreter import Fault as PluginFault
 from missionlang.interpreter import Interpreter, TickResult
@@ -149,6 +150,8 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
             _collect(trace, fired, result, t)
             finished = result.finished
         interp.stop(t)
+        truth = truth_for({s.behavior for s in scenario.mission.states.values()
+                           if s.behavior is not None}, adapter.task_truth())
     finally:
         adapter.close()
     record.end_s = t
@@ -171,7 +174,7 @@ def run_scenario(scenario: Scenario) -> ScenarioResult:
     out = ScenarioResult(scenario.name, scenario.file, True, sim_time_s=t,
                          wall_time_s=time.perf_counter() - started, ticks=k,
                          final_state=interp.leaf, outcome=outcome, trace=trace,
-                         expectations=len(scenario.expect), fired=fired)
+                         expectations=len(scenario.expect), fired=fired, truth=truth)
     out.failures.extend(unapplied)
     out.notes.extend(notes)
     for i, e in enumerate(scenario.expect):
