@@ -614,6 +614,28 @@ def _configurations(model: _Model, steps: _Steps
     return out
 
 
+def _path_to(leaf: str, found: _Config,
+             parents: Mapping[_Config, tuple[_Config, str] | None]) -> str:
+    """The leaves from ``leaf`` to ``found`` along a search's ``parents``, as text."""
+    leaves = [found[0]]
+    link = parents[found]
+    while link is not None:
+        leaves.append(link[0][0])
+        link = parents[link[0]]
+    return " → ".join([leaf, *reversed(leaves)])
+
+
+def _safety_edge_text(start: _Edge, otherwise: str) -> str:
+    """How a finding names the safety edge it starts from (``otherwise`` for a transition)."""
+    what = {"abort": "the built-in 'abort'", "unhandled failure": "an unhandled failure",
+            "unhandled 'failed'": "an unhandled 'failed'"}.get(start.label)
+    if what is not None:
+        return what
+    if start.interrupt is not None:
+        return f"interrupt {start.interrupt.index} (to '{start.interrupt.target}')"
+    return otherwise
+
+
 def _safety_to_success(model: _Model, reached: Mapping[str, tuple[str, str] | None]
                        ) -> list[Diagnostic]:
     """L013: from each safety edge, in every configuration the mission can take it from,
@@ -655,17 +677,8 @@ def _safety_to_success(model: _Model, reached: Mapping[str, tuple[str, str] | No
         if found is None:
             continue
         reported.add(key)
-        leaves = [found[0]]
-        link = parents[found]
-        while link is not None:
-            leaves.append(link[0][0])
-            link = parents[link[0]]
-        path = " → ".join([leaf, *reversed(leaves)])
-        what = {"abort": "the built-in 'abort'", "unhandled failure": "an unhandled failure",
-                "unhandled 'failed'": "an unhandled 'failed'"}.get(start.label)
-        if what is None:
-            what = (f"interrupt {start.interrupt.index} (to '{start.interrupt.target}')"
-                    if start.interrupt is not None else f"the give-up of {start.label}")
+        path = _path_to(leaf, found, parents)
+        what = _safety_edge_text(start, f"the give-up of {start.label}")
         out.append(_finding(
             "L013", origin, f"{what} can end in the success state '{found[0]}' (path: {path})",
             "end a safety path in a 'final: failure' state, or record it in a variable "
@@ -809,19 +822,9 @@ def _ends_in_air(model: _Model, reached: Mapping[str, tuple[str, str] | None],
         if found is None:
             continue
         reported.add(key)
-        leaves = [found[0]]
-        link = parents[found]
-        while link is not None:
-            leaves.append(link[0][0])
-            link = parents[link[0]]
-        path = " → ".join([leaf, *reversed(leaves)])
-        what = {"abort": "the built-in 'abort'", "unhandled failure": "an unhandled failure",
-                "unhandled 'failed'": "an unhandled 'failed'"}.get(start.label)
-        if what is None and start.interrupt is not None:
-            what = f"interrupt {start.interrupt.index} (to '{start.interrupt.target}')"
-        elif what is None:
-            what = (f"the give-up of {start.label}" if start.give_up
-                    else f"the recovery edge on {start.label}")
+        path = _path_to(leaf, found, parents)
+        what = _safety_edge_text(start, f"the give-up of {start.label}" if start.give_up
+                                 else f"the recovery edge on {start.label}")
         out.append(_finding(
             "L016", origin, f"{what} from '{leaf}', where the vehicle flies, can end the run "
             f"in '{found[0]}' without landing (path: {path})",
