@@ -25,7 +25,7 @@ from __future__ import annotations
 import json
 import re
 from collections import deque
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -614,6 +614,27 @@ def _configurations(model: _Model, steps: _Steps
     return out
 
 
+def _search_from(steps: _Steps,
+                 configs: Mapping[str, set[tuple[tuple[str, float | bool], ...]]] | None,
+                 leaf: str, start: _Edge, keep: Callable[[str, _Edge, _Config], bool]
+                 ) -> tuple[dict[_Config, tuple[_Config, str] | None], deque[_Config]]:
+    """The first step of a search from the safety edge ``start`` out of ``leaf``, in every
+    configuration the mission can be in there (one with nothing known when there were too
+    many to list): the configurations it leads to that ``keep`` accepts, as the search's
+    ``parents`` (each a root) and its queue."""
+    facts_here = configs.get(leaf, set()) if configs is not None else {()}
+    parents: dict[_Config, tuple[_Config, str] | None] = {}
+    queue: deque[_Config] = deque()
+    for facts in facts_here:
+        for e, nxt in steps((leaf, facts)):
+            if e is start or (e.label == start.label and e.target_leaf == start.target_leaf
+                              and e.interrupt is start.interrupt):
+                if nxt not in parents and keep(leaf, e, nxt):
+                    parents[nxt] = None
+                    queue.append(nxt)
+    return parents, queue
+
+
 def _path_to(leaf: str, found: _Config,
              parents: Mapping[_Config, tuple[_Config, str] | None]) -> str:
     """The leaves from ``leaf`` to ``found`` along a search's ``parents``, as text."""
@@ -651,16 +672,8 @@ def _safety_to_success(model: _Model, reached: Mapping[str, tuple[str, str] | No
         key = (origin.file, origin.line, origin.column, start.label.split(" (")[0])
         if key in reported:
             continue
-        facts_here = configs.get(leaf, set()) if configs is not None else {()}
-        parents: dict[_Config, tuple[_Config, str] | None] = {}
-        queue: deque[_Config] = deque()
-        for facts in facts_here:
-            for e, nxt in steps((leaf, facts)):
-                if e is start or (e.label == start.label and e.target_leaf == start.target_leaf
-                                  and e.interrupt is start.interrupt):
-                    if nxt not in parents:
-                        parents[nxt] = None
-                        queue.append(nxt)
+        parents, queue = _search_from(steps, configs, leaf, start,
+                                      lambda here, e, nxt: True)
         found: _Config | None = None
         while queue and len(parents) < _SAFETY_SEARCH_LIMIT:
             node = queue.popleft()
@@ -798,16 +811,8 @@ def _ends_in_air(model: _Model, reached: Mapping[str, tuple[str, str] | None],
         key = (origin.file, origin.line, origin.column, start.label.split(" (")[0])
         if key in reported:
             continue
-        facts_here = configs.get(leaf, set()) if configs is not None else {()}
-        parents: dict[_Config, tuple[_Config, str] | None] = {}
-        queue: deque[_Config] = deque()
-        for facts in facts_here:
-            for e, nxt in steps((leaf, facts)):
-                if e is start or (e.label == start.label and e.target_leaf == start.target_leaf
-                                  and e.interrupt is start.interrupt):
-                    if nxt not in parents and not stops(leaf, e, nxt[0]):
-                        parents[nxt] = None
-                        queue.append(nxt)
+        parents, queue = _search_from(steps, configs, leaf, start,
+                                      lambda here, e, nxt: not stops(here, e, nxt[0]))
         found: _Config | None = None
         while queue and len(parents) < _SAFETY_SEARCH_LIMIT:
             node = queue.popleft()
